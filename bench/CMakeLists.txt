@@ -1,0 +1,8 @@
+# Every folder of bench/ with a CMakeLists.txt holds Google Benchmark programs (see bench/README.md).
+file(GLOB children LIST_DIRECTORIES true RELATIVE ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_CURRENT_SOURCE_DIR}/*)
+list(SORT children)
+foreach(child ${children})
+  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${child}/CMakeLists.txt)
+    add_subdirectory(${child})
+  endif()
+endforeach()

@@ -1,0 +1,1 @@
+weft_library(base SOURCES status.cpp vec3.cpp DEPS Threads::Threads)

@@ -1,0 +1,1 @@
+weft_library(medium SOURCES phase.cpp DEPS weft_base)

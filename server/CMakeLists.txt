@@ -1,0 +1,7 @@
+# weftd: the gRPC service (issue "The service"). Folders below add their targets.
+file(GLOB children LIST_DIRECTORIES true RELATIVE ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_CURRENT_SOURCE_DIR}/*)
+foreach(child ${children})
+  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${child}/CMakeLists.txt)
+    add_subdirectory(${child})
+  endif()
+endforeach()

@@ -1,0 +1,10 @@
+# Tests mirror the tree: tests/<module>/ for core/<module>, plus end-to-end folders.
+include(GoogleTest)
+add_subdirectory(support)
+file(GLOB children LIST_DIRECTORIES true RELATIVE ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_CURRENT_SOURCE_DIR}/*)
+list(SORT children)
+foreach(child ${children})
+  if(NOT child STREQUAL "support" AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${child}/CMakeLists.txt)
+    add_subdirectory(${child})
+  endif()
+endforeach()
