@@ -12,6 +12,10 @@ foreach(dir ${WEFT_CORE_DIRS})
     list(APPEND core_libs weft_${mod})
   endif()
 endforeach()
+# weft_spec (proto/convert): Protobuf messages <-> core types, shared by the CLI and the server.
+if(TARGET weft_spec)
+  list(APPEND core_libs weft_spec)
+endif()
 target_link_libraries(weft_cli_lib PUBLIC ${core_libs} weft_proto)
 add_executable(weft cli/main.cpp)
 # Whole-archive so the self-registering commands are linked in.

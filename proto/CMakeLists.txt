@@ -25,3 +25,8 @@ target_include_directories(weft_proto PUBLIC ${gen_dir})
 target_link_libraries(weft_proto PUBLIC protobuf::libprotobuf gRPC::grpc++)
 # Generated code is not ours to warn about.
 target_compile_options(weft_proto PRIVATE -w)
+
+# proto/convert: the one place where Protobuf messages become core/ types (library weft_spec).
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/convert/CMakeLists.txt)
+  add_subdirectory(convert)
+endif()
