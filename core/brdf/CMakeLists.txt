@@ -1,0 +1,1 @@
+weft_library(brdf SOURCES tabulated_brdf.cpp DEPS weft_base)
