@@ -1,0 +1,1 @@
+weft_test(io_exr_brdf_test SOURCES exr_brdf_test.cpp json_text_test.cpp LIBS weft_io)
