@@ -94,7 +94,7 @@ class XyzIntegrator {
   // XYZ of the perfect white reflector (all values 1): Y = 1.
   const Xyz& white() const { return white_; }
 
-  // REQUIRES nothing: validates one finite value per band; `field` names the input in errors.
+  // Validates one finite value per band (`field` names the input in errors), then as Apply.
   StatusOr<Xyz> ToXyz(std::span<const double> values, const std::string& field = "values") const;
   // Unchecked version for hot loops. REQUIRES: values.size() == grid().size() (debug-checked).
   Xyz Apply(std::span<const double> values) const;
