@@ -289,6 +289,34 @@ StatusOr<TabulatedPhase> TabulatedPhase::FromFunction(const PhaseBatchFunction& 
   return table;
 }
 
+StatusOr<TabulatedPhase> TabulatedPhase::Mix(const std::vector<const TabulatedPhase*>& components,
+                                             const std::vector<double>& weights) {
+  if (components.empty() || components.size() != weights.size()) {
+    return InvalidArgument("phase.mix", "needs one weight per component and at least one component");
+  }
+  std::vector<double> mus;
+  double wsum = 0;
+  for (size_t i = 0; i < components.size(); ++i) {
+    if (!components[i]) return InvalidArgument("phase.mix", "null component");
+    if (!std::isfinite(weights[i]) || weights[i] < 0) {
+      return InvalidArgument("phase.mix.weights[" + std::to_string(i) + "]",
+                             "must be finite and >= 0, got " + Num(weights[i]));
+    }
+    wsum += weights[i];
+    mus.insert(mus.end(), components[i]->mus_.begin(), components[i]->mus_.end());
+  }
+  if (!(wsum > 0)) return InvalidArgument("phase.mix.weights", "must not all be 0");
+  std::sort(mus.begin(), mus.end());
+  mus.erase(std::unique(mus.begin(), mus.end()), mus.end());
+  std::vector<double> values(mus.size(), 0.0);
+  for (size_t i = 0; i < components.size(); ++i) {
+    if (weights[i] == 0) continue;
+    const double w = weights[i] / wsum;
+    for (size_t j = 0; j < mus.size(); ++j) values[j] += w * components[i]->Eval(mus[j]);
+  }
+  return FromSamples(std::move(mus), std::move(values), "phase.mix");
+}
+
 StatusOr<TabulatedPhase> TabulatedPhase::FromScalarFunction(const std::function<double(double)>& source,
                                                             const TabulationOptions& options,
                                                             TabulationReport* report) {

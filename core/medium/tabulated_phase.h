@@ -72,6 +72,11 @@ class TabulatedPhase final : public PhaseFunction {
                                                      const TabulationOptions& options = {},
                                                      TabulationReport* report = nullptr);
 
+  // The mixture sum_i w_i p_i (weights >= 0, normalised here). Exact: a sum of piecewise-linear
+  // functions is piecewise linear on the union of their nodes, so the result is again a table.
+  static StatusOr<TabulatedPhase> Mix(const std::vector<const TabulatedPhase*>& components,
+                                      const std::vector<double>& weights);
+
   // Returns 0 outside [-1, 1] (and for NaN), the same as what SampleCosTheta can never return.
   double Eval(double mu) const override;
   // Exact inverse of Cdf: u in [0, 1) -> mu in [-1, 1].
