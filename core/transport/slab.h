@@ -1,0 +1,59 @@
+// A plane-parallel slab, infinite in x and y: the medium fills -thickness <= z <= 0.
+//
+// Frame: world z is the slab normal; the top surface z = 0 has outward normal +z and faces the
+// light (index n_above over it); the bottom z = -thickness has outward normal -z (index n_below
+// under it). thickness = +inf is a semi-infinite medium (no bottom).
+// Thread safety: immutable value; share freely.
+#pragma once
+
+#include <cmath>
+#include <limits>
+#include <string>
+
+#include "core/base/status.h"
+#include "core/transport/geometry.h"
+
+namespace weft {
+
+class SlabGeometry {
+ public:
+  static constexpr int kTop = 0, kBottom = 1;
+
+  // REQUIRES: Validate(...) ok.
+  SlabGeometry(double thickness, double n_slab, double n_above, double n_below)
+      : thickness_(thickness), n_(n_slab), n_above_(n_above), n_below_(n_below) {}
+  static Status Validate(double thickness, double n_slab, double n_above, double n_below);
+
+  double thickness() const { return thickness_; }
+  double n_inside() const { return n_; }
+  double n_above() const { return n_above_; }
+  double n_below() const { return n_below_; }
+
+  BoundaryHit Exit(const Vec3& p, const Vec3& d) const {
+    BoundaryHit h;
+    if (d.z > 0) {
+      h.t = MaxZero(-p.z / d.z);
+      h.n = {0, 0, 1};
+      h.n_outside = n_above_;
+      h.surface = kTop;
+    } else if (d.z < 0) {
+      // -inf / negative = +inf for the semi-infinite slab.
+      h.t = MaxZero((-thickness_ - p.z) / d.z);
+      h.n = {0, 0, -1};
+      h.n_outside = n_below_;
+      h.surface = kBottom;
+    }
+    return h;  // d.z == 0: parallel to the faces, t = inf
+  }
+  Vec3 Snap(const Vec3& p, const BoundaryHit& hit) const {
+    return {p.x, p.y, hit.surface == kTop ? 0.0 : -thickness_};
+  }
+  std::string ToString() const;
+
+ private:
+  double thickness_, n_, n_above_, n_below_;
+};
+
+static_assert(TransportGeometry<SlabGeometry>);
+
+}  // namespace weft

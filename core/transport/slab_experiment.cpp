@@ -1,0 +1,202 @@
+#include "core/transport/slab_experiment.h"
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+
+#include "core/base/math.h"
+#include "core/medium/phase.h"
+#include "core/transport/runner.h"
+#include "core/transport/slab.h"
+#include "core/transport/tracer.h"
+
+namespace weft {
+namespace {
+
+// Collects one photon's contributions, then adds them to the tally's moments.
+struct SlabSink : NullSink {
+  double r_diffuse = 0, t_unscattered = 0, t_diffuse = 0, absorbed = 0, discarded = 0,
+         roulette = 0;
+  void OnExit(const Photon& ph, const Vec3&, const BoundaryHit& hit) {
+    if (hit.surface == SlabGeometry::kTop) {
+      r_diffuse += ph.w;
+    } else if (ph.n_scatter == 0) {
+      t_unscattered += ph.w;
+    } else {
+      t_diffuse += ph.w;
+    }
+  }
+  void OnAbsorb(const Photon&, double w) { absorbed += w; }
+  void OnRoulette(const Photon&, double delta) { roulette += delta; }
+  void OnDiscard(const Photon& ph, Fate) { discarded += ph.w; }
+};
+
+bool FiniteNonNegative(double v) { return std::isfinite(v) && v >= 0; }
+
+}  // namespace
+
+Status SlabSpec::Validate() const {
+  WEFT_RETURN_IF_ERROR(SlabGeometry::Validate(thickness, n, n_above, n_below));
+  if (!FiniteNonNegative(mua)) return InvalidArgument("mua", "must be finite and >= 0");
+  if (!FiniteNonNegative(mus)) return InvalidArgument("mus", "must be finite and >= 0");
+  if (!(g > -1 && g < 1)) return InvalidArgument("g", "must be in (-1, 1)");
+  if (!(theta >= 0 && theta < kPi / 2)) return InvalidArgument("theta", "must be in [0, 90) deg");
+  if (photons == 0) return InvalidArgument("photons", "must be >= 1");
+  if (threads < 1 || threads > 1024) return InvalidArgument("threads", "must be in [1, 1024]");
+  if (batch_size == 0) return InvalidArgument("batch", "must be >= 1");
+  if (std::isinf(thickness) && mua + mus == 0) {
+    return InvalidArgument("thickness", "a clear semi-infinite slab never returns the light");
+  }
+  return transport.Validate("transport");
+}
+
+void SlabTally::Merge(const SlabTally& o) {
+  r_specular.Merge(o.r_specular);
+  r_diffuse.Merge(o.r_diffuse);
+  t_unscattered.Merge(o.t_unscattered);
+  t_diffuse.Merge(o.t_diffuse);
+  absorbed.Merge(o.absorbed);
+  discarded.Merge(o.discarded);
+  roulette.Merge(o.roulette);
+  r_total.Merge(o.r_total);
+  t_total.Merge(o.t_total);
+  counters.Merge(o.counters);
+}
+
+void RunSlabBatch(const SlabSpec& spec, uint64_t count, Rng& rng, SlabTally* tally) {
+  const SlabGeometry slab(spec.thickness, spec.n, spec.n_above, spec.n_below);
+  const HenyeyGreensteinPhase hg(spec.g);
+  const TransportMedium medium{spec.mus, spec.mua, &hg};
+  const Vec3 up{0, 0, 1};
+  const bool collimated = spec.incidence == Incidence::kCollimated;
+  // Collimated light enters every photon the same way: compute the weighted split once (a
+  // deterministic function of the direction); the analog coin flip is still drawn per photon.
+  Photon beam;
+  beam.d = {std::sin(spec.theta), 0.0, -std::cos(spec.theta)};
+  const EntryResult beam_entry =
+      EnterThroughSurface(&beam, up, spec.n_above, spec.n, TransportMode::kWeighted, rng);
+  const double beam_r = beam_entry.reflected;  // Fresnel R of the beam
+  for (uint64_t i = 0; i < count; ++i) {
+    Photon ph;
+    EntryResult entry;
+    if (collimated) {
+      ph.d = beam.d;
+      if (spec.transport.mode == TransportMode::kWeighted) {
+        ph.w = beam.w;
+        entry.reflected = beam_r;
+        entry.entered = beam_entry.entered;
+      } else if (!beam_entry.entered || (beam_r > 0 && rng.Uniform() < beam_r)) {
+        entry.reflected = 1.0;
+      } else {
+        entry.entered = true;
+      }
+    } else {
+      // Lambertian: cos theta = sqrt(u) (density 2 cos sin on the hemisphere); the azimuth does
+      // not matter for a laterally infinite slab.
+      const double cos_t = std::sqrt(rng.Uniform());
+      ph.d = {SafeSqrt(1.0 - cos_t * cos_t), 0.0, -cos_t};
+      entry = EnterThroughSurface(&ph, up, spec.n_above, spec.n, spec.transport.mode, rng);
+    }
+    tally->r_specular.Add(entry.reflected);
+    SlabSink sink;
+    if (entry.entered) {
+      TracePhoton(slab, medium, spec.transport, &ph, rng, sink, &tally->counters);
+    } else {
+      tally->counters.CountEnd(0);
+    }
+    tally->r_diffuse.Add(sink.r_diffuse);
+    tally->t_unscattered.Add(sink.t_unscattered);
+    tally->t_diffuse.Add(sink.t_diffuse);
+    tally->absorbed.Add(sink.absorbed);
+    tally->discarded.Add(sink.discarded);
+    tally->roulette.Add(sink.roulette);
+    tally->r_total.Add(entry.reflected + sink.r_diffuse);
+    tally->t_total.Add(sink.t_unscattered + sink.t_diffuse);
+  }
+}
+
+StatusOr<SlabResult> RunSlab(const SlabSpec& spec) {
+  WEFT_RETURN_IF_ERROR(spec.Validate());
+  RunOptions run;
+  run.seed = spec.seed;
+  run.task = 0;
+  run.photons = spec.photons;
+  run.batch_size = spec.batch_size;
+  run.threads = spec.threads;
+  const auto start = std::chrono::steady_clock::now();
+  StatusOr<SlabTally> tally = RunBatches<SlabTally>(
+      run, [] { return SlabTally{}; },
+      [&spec](uint64_t, uint64_t count, Rng& rng, SlabTally* t) {
+        RunSlabBatch(spec, count, rng, t);
+      });
+  if (!tally.ok()) return tally.status();
+  SlabResult r;
+  r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  r.tally = std::move(tally).value();
+  r.photons = spec.photons;
+  return r;
+}
+
+namespace {
+void AppendField(std::string* out, const char* name, double v) {
+  char buf[96];
+  std::snprintf(buf, sizeof buf, "\"%s\":%.8g,", name, v);
+  *out += buf;
+}
+}  // namespace
+
+std::string SlabResult::ToJson() const {
+  std::string s = "{";
+  const std::pair<const char*, const Moments*> q[] = {
+      {"r_specular", &tally.r_specular},       {"r_diffuse", &tally.r_diffuse},
+      {"t_unscattered", &tally.t_unscattered}, {"t_diffuse", &tally.t_diffuse},
+      {"absorbed", &tally.absorbed},           {"r_total", &tally.r_total},
+      {"t_total", &tally.t_total}};
+  for (const auto& [name, m] : q) AppendField(&s, name, Mean(*m));
+  for (const auto& [name, m] : q) {
+    AppendField(&s, (std::string(name) + "_stderr").c_str(), StdErr(*m));
+  }
+  AppendField(&s, "discarded", Mean(tally.discarded));
+  AppendField(&s, "roulette_net", Mean(tally.roulette));
+  char buf[256];
+  std::snprintf(buf, sizeof buf,
+                "\"photons\":%llu,\"events\":%llu,\"events_per_second\":%.4g,\"seconds\":%.4g,"
+                "\"step_cap_hits\":%llu,\"lost\":%llu}",
+                static_cast<unsigned long long>(photons),
+                static_cast<unsigned long long>(tally.counters.events), EventsPerSecond(), seconds,
+                static_cast<unsigned long long>(tally.counters.step_cap_hits),
+                static_cast<unsigned long long>(tally.counters.lost));
+  s += buf;
+  return s;
+}
+
+std::string SlabResult::ToString() const {
+  std::string s;
+  char buf[160];
+  const std::pair<const char*, const Moments*> q[] = {
+      {"r_specular", &tally.r_specular},       {"r_diffuse", &tally.r_diffuse},
+      {"t_unscattered", &tally.t_unscattered}, {"t_diffuse", &tally.t_diffuse},
+      {"absorbed", &tally.absorbed},           {"discarded", &tally.discarded},
+      {"roulette_net", &tally.roulette},       {"r_total", &tally.r_total},
+      {"t_total", &tally.t_total}};
+  s += "quantity          fraction     std. error\n";
+  for (const auto& [name, m] : q) {
+    std::snprintf(buf, sizeof buf, "%-16s  %-11.6f  %.2e\n", name, Mean(*m), StdErr(*m));
+    s += buf;
+  }
+  std::snprintf(buf, sizeof buf,
+                "photons %llu, interaction events %llu (%.3g per second, %.3g s)\n",
+                static_cast<unsigned long long>(photons),
+                static_cast<unsigned long long>(tally.counters.events), EventsPerSecond(),
+                seconds);
+  s += buf;
+  if (tally.counters.step_cap_hits || tally.counters.lost) {
+    std::snprintf(buf, sizeof buf, "rare events: %llu photons hit the step cap, %llu lost\n",
+                  static_cast<unsigned long long>(tally.counters.step_cap_hits),
+                  static_cast<unsigned long long>(tally.counters.lost));
+    s += buf;
+  }
+  return s;
+}
+
+}  // namespace weft

@@ -1,0 +1,237 @@
+// Quick analytic tests of the tracer on the slab, the runner's determinism, termination and the
+// rare-event accounting. Tolerances: k standard errors of the estimator (k stated per test).
+#include <cmath>
+#include <cstring>
+
+#include <gtest/gtest.h>
+
+#include "core/optics/fresnel.h"
+#include "core/transport/runner.h"
+#include "core/transport/slab.h"
+#include "core/transport/slab_experiment.h"
+#include "core/transport/tracer.h"
+
+namespace weft {
+namespace {
+
+SlabSpec Spec(double n, double mua, double mus, double g, double d, uint64_t photons,
+              TransportMode mode) {
+  SlabSpec s;
+  s.n = n;
+  s.mua = mua;
+  s.mus = mus;
+  s.g = g;
+  s.thickness = d;
+  s.photons = photons;
+  s.transport.mode = mode;
+  return s;
+}
+
+double Total(const SlabResult& r) {
+  const SlabTally& t = r.tally;
+  return r.Mean(t.r_specular) + r.Mean(t.r_diffuse) + r.Mean(t.t_unscattered) +
+         r.Mean(t.t_diffuse) + r.Mean(t.absorbed) + r.Mean(t.discarded) - r.Mean(t.roulette);
+}
+
+TEST(SlabTracer, BeerLambertForTheUnscatteredBeam) {
+  // Matched boundaries: T_unscattered = exp(-mut d / cos theta). Binomial standard error; 3 sigma.
+  for (double theta_deg : {0.0, 60.0}) {
+    for (TransportMode mode : {TransportMode::kAnalog, TransportMode::kWeighted}) {
+      SlabSpec s = Spec(1.0, 0.7, 1.3, 0.5, 0.8, 200000, mode);
+      s.theta = theta_deg * kPi / 180;
+      const auto r = RunSlab(s);
+      ASSERT_TRUE(r.ok()) << r.status().ToString();
+      const double expect = std::exp(-2.0 * 0.8 / std::cos(s.theta));
+      EXPECT_NEAR(r->Mean(r->tally.t_unscattered), expect, 3 * r->StdErr(r->tally.t_unscattered))
+          << "theta " << theta_deg << " " << TransportModeName(mode);
+    }
+  }
+}
+
+TEST(SlabTracer, SpecularReflectionIsFresnel) {
+  for (double theta_deg : {0.0, 45.0, 80.0}) {
+    const double th = theta_deg * kPi / 180;
+    const double fresnel = FresnelDielectric(std::cos(th), 1.5);
+    SlabSpec s = Spec(1.5, 1, 1, 0, 1, 100000, TransportMode::kWeighted);
+    s.theta = th;
+    auto r = RunSlab(s);
+    ASSERT_TRUE(r.ok());
+    // Deterministic split: only the rounding of summing 1e5 equal terms (~n eps) remains.
+    EXPECT_NEAR(r->Mean(r->tally.r_specular), fresnel, 1e-11);
+    s.transport.mode = TransportMode::kAnalog;
+    r = RunSlab(s);
+    ASSERT_TRUE(r.ok());
+    const double se = std::sqrt(fresnel * (1 - fresnel) / s.photons);
+    EXPECT_NEAR(r->Mean(r->tally.r_specular), fresnel, 3 * se) << theta_deg;
+  }
+}
+
+TEST(SlabTracer, ClearAbsorbingSlabMatchesTheFresnelSeries) {
+  // sigma_s = 0, n = 1.5 in air, normal incidence: with R the Fresnel reflectance and
+  // x = exp(-mua d), T = (1-R)^2 x / (1 - R^2 x^2), R_total = R + (1-R)^2 R x^2 / (1 - R^2 x^2).
+  const double n = 1.5, mua = 0.9, d = 1.1;
+  const double R = FresnelDielectric(1.0, n), x = std::exp(-mua * d);
+  const double T = (1 - R) * (1 - R) * x / (1 - R * R * x * x);
+  const double Rd = (1 - R) * (1 - R) * R * x * x / (1 - R * R * x * x);
+  for (TransportMode mode : {TransportMode::kAnalog, TransportMode::kWeighted}) {
+    const auto r = RunSlab(Spec(n, mua, 0, 0, d, 400000, mode));
+    ASSERT_TRUE(r.ok());
+    EXPECT_NEAR(r->Mean(r->tally.t_unscattered), T, 3 * r->StdErr(r->tally.t_unscattered));
+    EXPECT_NEAR(r->Mean(r->tally.r_diffuse), Rd, 3 * r->StdErr(r->tally.r_diffuse) + 1e-12);
+    EXPECT_EQ(r->Mean(r->tally.t_diffuse), 0.0);
+    EXPECT_NEAR(Total(*r), 1.0, 1e-12);
+  }
+}
+
+TEST(SlabTracer, EnergyIsConservedByBookkeeping) {
+  for (TransportMode mode : {TransportMode::kAnalog, TransportMode::kWeighted}) {
+    for (double d : {0.3, 5.0, double(INFINITY)}) {
+      SlabSpec s = Spec(1.4, 0.3, 4, 0.8, d, 20000, mode);
+      s.n_above = 1.0;
+      s.n_below = 1.6;
+      s.transport.roulette_threshold = 0.05;  // lots of roulette
+      const auto r = RunSlab(s);
+      ASSERT_TRUE(r.ok());
+      EXPECT_NEAR(Total(*r), 1.0, 1e-12) << TransportModeName(mode) << " d=" << d;
+      if (mode == TransportMode::kWeighted) {
+        // Roulette is unbiased: its net weight is 0 in expectation (4 sigma).
+        EXPECT_NEAR(r->Mean(r->tally.roulette), 0.0, 4 * r->StdErr(r->tally.roulette));
+        EXPECT_GT(r->tally.counters.roulette_kills, 0u);
+      }
+    }
+  }
+}
+
+TEST(SlabTracer, NonAbsorbingSlabReturnsEverything) {
+  for (TransportMode mode : {TransportMode::kAnalog, TransportMode::kWeighted}) {
+    SlabSpec s = Spec(1.33, 0, 10, 0.9, 2, 20000, mode);
+    s.n_below = 1.5;
+    s.incidence = Incidence::kDiffuse;
+    const auto r = RunSlab(s);
+    ASSERT_TRUE(r.ok());
+    const SlabTally& t = r->tally;
+    EXPECT_EQ(r->Mean(t.absorbed), 0.0);
+    EXPECT_EQ(r->Mean(t.discarded), 0.0);
+    EXPECT_NEAR(r->Mean(t.r_specular) + r->Mean(t.r_diffuse) + r->Mean(t.t_unscattered) +
+                    r->Mean(t.t_diffuse),
+                1.0, 1e-12);
+  }
+}
+
+TEST(SlabTracer, AnalogAndWeightedAgree) {
+  // Same physics, two estimators: agree within 3 combined standard errors.
+  SlabSpec s = Spec(1.4, 0.5, 0.5, 0.9, 1, 300000, TransportMode::kAnalog);
+  const auto a = RunSlab(s);
+  s.transport.mode = TransportMode::kWeighted;
+  s.seed = 2;
+  const auto w = RunSlab(s);
+  ASSERT_TRUE(a.ok() && w.ok());
+  for (auto m : {&SlabTally::r_diffuse, &SlabTally::t_diffuse, &SlabTally::absorbed,
+                 &SlabTally::t_unscattered}) {
+    const double se = std::hypot(a->StdErr(a->tally.*m), w->StdErr(w->tally.*m));
+    EXPECT_NEAR(a->Mean(a->tally.*m), w->Mean(w->tally.*m), 3 * se);
+  }
+}
+
+TEST(SlabTracer, SingleScatteringOnlyMatchesTheAnalyticFirstOrder) {
+  // Semi-infinite, matched, isotropic, normal incidence: first-order reflectance
+  // R1 = (a / 2) (1 - ln 2) (integrate e^{-tau} over depth and e^{-tau/mu} over mu in (0, 1]).
+  const double a = 0.8;
+  SlabSpec s = Spec(1.0, 1 - a, a, 0, INFINITY, 400000, TransportMode::kAnalog);
+  s.transport.max_scatterings = 1;
+  const auto r = RunSlab(s);
+  ASSERT_TRUE(r.ok());
+  EXPECT_NEAR(r->Mean(r->tally.r_diffuse), a / 2 * (1 - std::log(2.0)),
+              3 * r->StdErr(r->tally.r_diffuse));
+  EXPECT_GT(r->tally.counters.scatter_cap_stops, 0u);
+  EXPECT_EQ(r->tally.counters.max_order, 1);
+  EXPECT_NEAR(Total(*r), 1.0, 1e-12);
+}
+
+TEST(SlabTracer, HighAlbedoHugeMediumTerminatesWithoutTheStepCap) {
+  // Albedo 0.99999 in a semi-infinite medium: analog photons end by absorption or exit,
+  // weighted ones by roulette or exit; none may reach the (default, 1e8) step cap.
+  for (TransportMode mode : {TransportMode::kAnalog, TransportMode::kWeighted}) {
+    SlabSpec s = Spec(1.0, 1e-5, 1 - 1e-5, 0.0, INFINITY, 2000, mode);
+    const auto r = RunSlab(s);
+    ASSERT_TRUE(r.ok());
+    EXPECT_EQ(r->tally.counters.step_cap_hits, 0u);
+    EXPECT_EQ(r->tally.counters.lost, 0u);
+    EXPECT_NEAR(Total(*r), 1.0, 1e-9);
+    EXPECT_GT(r->Mean(r->tally.r_diffuse), 0.9);
+  }
+}
+
+TEST(SlabTracer, StepCapIsCountedAndReportedNotSilent) {
+  SlabSpec s = Spec(1.0, 0, 10, 0, 100, 2000, TransportMode::kAnalog);
+  s.transport.max_steps = 5;
+  const auto r = RunSlab(s);
+  ASSERT_TRUE(r.ok());
+  EXPECT_GT(r->tally.counters.step_cap_hits, 0u);
+  EXPECT_NEAR(r->Mean(r->tally.discarded),
+              double(r->tally.counters.step_cap_hits) / s.photons, 1e-12);
+  EXPECT_NEAR(Total(*r), 1.0, 1e-12);
+  EXPECT_NE(r->ToString().find("step cap"), std::string::npos);
+  EXPECT_NE(r->ToJson().find("\"step_cap_hits\":"), std::string::npos);
+}
+
+TEST(Runner, OneAndTwoThreadsGiveIdenticalBits) {
+  SlabSpec s = Spec(1.4, 0.5, 5, 0.9, 1, 50000, TransportMode::kWeighted);
+  s.batch_size = 1000;
+  s.threads = 1;
+  const auto one = RunSlab(s);
+  s.threads = 2;
+  const auto two = RunSlab(s);
+  s.threads = 3;
+  const auto three = RunSlab(s);
+  ASSERT_TRUE(one.ok() && two.ok() && three.ok());
+  for (const auto* other : {&two.value(), &three.value()}) {
+    for (auto m : {&SlabTally::r_specular, &SlabTally::r_diffuse, &SlabTally::t_unscattered,
+                   &SlabTally::t_diffuse, &SlabTally::absorbed, &SlabTally::roulette}) {
+      const Moments& x = one->tally.*m;
+      const Moments& y = other->tally.*m;
+      EXPECT_EQ(std::memcmp(&x.sum, &y.sum, sizeof(double)), 0);
+      EXPECT_EQ(std::memcmp(&x.sum_sq, &y.sum_sq, sizeof(double)), 0);
+    }
+    EXPECT_EQ(one->tally.counters.events, other->tally.counters.events);
+    EXPECT_EQ(one->tally.counters.order_histogram, other->tally.counters.order_histogram);
+  }
+  // And a different seed gives a different answer (the test can fail).
+  s.seed = 99;
+  const auto other_seed = RunSlab(s);
+  EXPECT_NE(one->tally.r_diffuse.sum, other_seed->tally.r_diffuse.sum);
+}
+
+TEST(Runner, CancelStopsBetweenBatches) {
+  std::atomic<bool> cancel{true};
+  RunOptions opt;
+  opt.photons = 1000;
+  opt.batch_size = 10;
+  opt.cancel = &cancel;
+  struct T {
+    int n = 0;
+    void Merge(const T& o) { n += o.n; }
+  };
+  const auto r = RunBatches<T>(opt, [] { return T{}; },
+                               [](uint64_t, uint64_t, Rng&, T* t) { ++t->n; });
+  EXPECT_FALSE(r.ok());
+  EXPECT_EQ(r.status().code(), StatusCode::kCancelled);
+}
+
+TEST(SlabSpec, BadInputNamesTheField) {
+  SlabSpec s;
+  s.g = 1.0;
+  EXPECT_EQ(s.Validate().message().rfind("g:", 0), 0u);
+  s = SlabSpec();
+  s.mua = -1;
+  EXPECT_EQ(s.Validate().message().rfind("mua:", 0), 0u);
+  s = SlabSpec();
+  s.thickness = INFINITY;
+  EXPECT_EQ(s.Validate().message().rfind("thickness:", 0), 0u);  // clear and semi-infinite
+  s = SlabSpec();
+  s.theta = kPi / 2;
+  EXPECT_EQ(s.Validate().message().rfind("theta:", 0), 0u);
+}
+
+}  // namespace
+}  // namespace weft
