@@ -62,16 +62,28 @@ bool AxisLerp(const BrdfAxis& ax, double a, Lerp* out) {
     }
   }
   if (!(a >= ax.lo() && a <= ax.hi())) return false;
-  if (n == 1 || a <= ax.centre(0)) {
-    *out = {0, 0, 0};
+  // Centres first..last take part. If pi/2 is an inner edge, interpolation stays on the query's side
+  // of the horizon (theta == pi/2 counts as upper): reflection and transmission, or light from above
+  // and from below, are never blended.
+  size_t first = 0, last = n - 1;
+  const int h = ax.horizon_edge();
+  if (h > 0) {
+    if (a <= 0.5 * kPi) {
+      last = size_t(h) - 1;
+    } else {
+      first = size_t(h);
+    }
+  }
+  if (first == last || a <= ax.centre(first)) {
+    *out = {first, first, 0};
     return true;
   }
-  if (a >= ax.centre(n - 1)) {
-    *out = {n - 1, n - 1, 0};
+  if (a >= ax.centre(last)) {
+    *out = {last, last, 0};
     return true;
   }
   // The centres are increasing: find j with c_j <= a < c_{j+1}.
-  size_t lo = 0, hi = n - 1;
+  size_t lo = first, hi = last;
   while (hi - lo > 1) {
     const size_t mid = (lo + hi) / 2;
     (ax.centre(mid) <= a ? lo : hi) = mid;
@@ -130,6 +142,13 @@ BrdfAxis BrdfAxis::UniformPhi(int n, double offset) {
   for (int i = 0; i <= n; ++i) e[i] = offset + kTwoPi * i / n;
   e[n] = offset + kTwoPi;
   return BrdfAxis(Kind::kPhi, std::move(e));
+}
+
+BrdfAxis::BrdfAxis(Kind kind, std::vector<double> edges) : kind_(kind), edges_(std::move(edges)) {
+  if (kind_ != Kind::kTheta) return;
+  for (size_t i = 1; i + 1 < edges_.size(); ++i) {
+    if (std::abs(edges_[i] - 0.5 * kPi) <= 1e-12) horizon_ = int(i);
+  }
 }
 
 int BrdfAxis::Find(double a) const {
@@ -295,6 +314,12 @@ double TabulatedBrdf::Eval(const Vec3& wi, const Vec3& wo, size_t band, BrdfInte
   AnglesFromDirection(wi, &ti, &pi);
   AnglesFromDirection(wo, &to, &po);
   return EvalAngles(ti, pi, to, po, band, mode);
+}
+
+double TabulatedBrdf::EvalInPlane(double theta_i, double phi_i, double theta_o_signed, size_t band,
+                                  BrdfInterpolation mode) const {
+  const double phi_o = theta_o_signed < 0 ? phi_i : phi_i + kPi;
+  return EvalAngles(theta_i, phi_i, std::abs(theta_o_signed), phi_o, band, mode);
 }
 
 HemisphericalResult TabulatedBrdf::Hemispherical(size_t ti, size_t pi, size_t band) const {

@@ -66,13 +66,16 @@ class BrdfAxis {
   // The bin holding angle `a` (radians): theta outside [lo, hi] gives -1; phi is wrapped first.
   // An angle on an inner edge belongs to the upper bin; theta == hi to the last bin.
   int Find(double a) const;
+  // Index of an inner edge at pi/2 (within 1e-12) of a theta axis, else -1.
+  int horizon_edge() const { return horizon_; }
   bool operator==(const BrdfAxis& o) const = default;
   std::string ToString() const;
 
  private:
-  BrdfAxis(Kind kind, std::vector<double> edges) : kind_(kind), edges_(std::move(edges)) {}
+  BrdfAxis(Kind kind, std::vector<double> edges);
   Kind kind_ = Kind::kTheta;
   std::vector<double> edges_;
+  int horizon_ = -1;
 };
 
 struct BrdfGrid {
@@ -154,6 +157,10 @@ class TabulatedBrdf {
   // f(wi, wo) for one band; wi, wo unit vectors in the table frame.
   // kMultilinear: linear in each of the four angles between adjacent bin centres, periodic in phi,
   //   clamped in theta (between an axis end and the first/last centre the value is held constant).
+  //   When pi/2 is an inner edge of a theta axis, interpolation does not cross it: a query with
+  //   theta <= pi/2 uses only the centres above the horizon (clamped at the last of them), one with
+  //   theta > pi/2 only those below, so reflection and transmission (or light from above and from
+  //   below) are never blended.
   //   On a bin centre it returns the stored value (up to float->double, exactly).
   // kNearest: the stored value of the bin holding the directions.
   // Either mode returns 0 when theta_in or theta_out lies outside its axis range (for example wo
@@ -163,6 +170,14 @@ class TabulatedBrdf {
   // The same from angles (radians).
   double EvalAngles(double theta_i, double phi_i, double theta_o, double phi_o, size_t band,
                     BrdfInterpolation mode = BrdfInterpolation::kMultilinear) const;
+
+  // f in the plane of incidence, as in the source's validation figure. The light is at
+  // (theta_i, phi_i); theta_o_signed in [-pi, pi] is a signed polar angle of wo in that plane:
+  // negative on the light's side (phi_o = phi_i), positive on the specular side (phi_o = phi_i + pi);
+  // |theta_o_signed| <= pi/2 is reflection, beyond it transmission (tables with a lower hemisphere).
+  // Note f = (radiance factor) / pi for a BRDF in 1/sr.
+  double EvalInPlane(double theta_i, double phi_i, double theta_o_signed, size_t band,
+                     BrdfInterpolation mode = BrdfInterpolation::kMultilinear) const;
 
   // Integral of f |cos theta_o| d omega_o over the upper (R) and lower (T) outgoing hemispheres for
   // incident bin (ti, pi), with f constant on each bin (the table's own quadrature): each bin

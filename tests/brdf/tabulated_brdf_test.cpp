@@ -208,6 +208,26 @@ TEST(TabulatedBrdfEval, ClampedInThetaZeroOutsideRange) {
   EXPECT_GT(t.Eval(Normalize(Vec3{0.2, 0.3, -0.9}), {0, 0, 1}, 0), 0.0);
 }
 
+TEST(TabulatedBrdfEval, NoBlendingAcrossTheHorizon) {
+  // A fabric table: reflection 1 everywhere, transmission 0.25 everywhere.
+  const BrdfGrid g = BrdfGrid::FabricGrid(9, 8);
+  TabulatedBrdf t = MakeTable(g, 1);
+  EXPECT_EQ(g.theta_out.horizon_edge(), 9);
+  EXPECT_EQ(g.theta_in.horizon_edge(), -1);  // pi/2 is its last edge, not an inner one
+  for (size_t ti = 0; ti < 9; ++ti)
+    for (size_t pi = 0; pi < 8; ++pi)
+      for (size_t to = 0; to < 18; ++to)
+        for (size_t po = 0; po < 8; ++po) t.mutable_values()[t.Index(ti, pi, to, po, 0)] = to < 9 ? 1.0f : 0.25f;
+  const double ti = 0.4, pi = 1.0, po = 2.0;
+  EXPECT_EQ(t.EvalAngles(ti, pi, 88 * kDeg, po, 0), 1.0);
+  EXPECT_EQ(t.EvalAngles(ti, pi, 90 * kDeg, po, 0), 1.0);
+  EXPECT_EQ(t.EvalAngles(ti, pi, 90 * kDeg + 1e-9, po, 0), 0.25);
+  EXPECT_EQ(t.EvalAngles(ti, pi, 92 * kDeg, po, 0), 0.25);
+  // Away from the horizon interpolation is unchanged: between centres 85 and 95 degrees the
+  // values would blend without the rule; between 75 and 85 they are both 1.
+  EXPECT_EQ(t.EvalAngles(ti, pi, 80 * kDeg, po, 0), 1.0);
+}
+
 TEST(TabulatedBrdfEval, NearestReturnsTheBinValue) {
   const BrdfGrid g = BrdfGrid::FabricGrid(3, 6);
   const TabulatedBrdf t = RandomTable(g, 9);
@@ -218,6 +238,21 @@ TEST(TabulatedBrdfEval, NearestReturnsTheBinValue) {
   const double d = g.phi_out.edges()[2] + 0.2 * (g.phi_out.edges()[3] - g.phi_out.edges()[2]);
   EXPECT_EQ(t.EvalAngles(a, b, c, d, 1, BrdfInterpolation::kNearest), double(t.value(1, 4, 5, 2, 1)));
   EXPECT_NE(t.EvalAngles(a, b, c, d, 1), double(t.value(1, 4, 5, 2, 1)));
+}
+
+TEST(TabulatedBrdfEval, PlaneOfIncidence) {
+  const BrdfGrid g = BrdfGrid::FabricGrid(9, 36);
+  const TabulatedBrdf t = RandomTable(g, 13);
+  const double ti = 35 * kDeg, pi = 20 * kDeg;
+  for (double to : {-80.0, -45.0, -3.0, 0.5, 30.0, 89.0, 120.0, -170.0}) {
+    const double a = std::abs(to) * kDeg;
+    const double phi = to < 0 ? pi : pi + kPi;
+    EXPECT_EQ(t.EvalInPlane(ti, pi, to * kDeg, 1), t.EvalAngles(ti, pi, a, phi, 1)) << to;
+  }
+  // The specular direction of wi lies at +theta_i in the plane.
+  const Vec3 wi = DirectionFromAngles(ti, pi);
+  const Vec3 spec{-wi.x, -wi.y, wi.z};
+  EXPECT_NEAR(t.EvalInPlane(ti, pi, ti, 0), t.Eval(wi, spec, 0), 1e-12);
 }
 
 // ---- hemispherical integrals ----
