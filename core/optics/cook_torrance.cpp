@@ -40,9 +40,10 @@ double CookTorranceLobe::Fresnel(double cos_theta_h) const {
 double CookTorranceLobe::Eval(const Vec3& wo, const Vec3& wi) const {
   Vec3 wh;
   if (!ReflectionHalfVector(wo, wi, &wh)) return 0.0;
-  // wo.wh == wi.wh in exact arithmetic; the symmetric mean keeps Eval reciprocal bit for bit.
+  // wo.wh == wi.wh in exact arithmetic; the symmetric mean, and products and sums formed in an
+  // order that does not depend on which argument is which, keep Eval reciprocal bit for bit.
   const double cos_h = 0.5 * (Dot(wo, wh) + Dot(wi, wh));
-  return distribution_.D(wh) * Fresnel(cos_h) * distribution_.G2(wo, wi) / (4.0 * wo.z * wi.z);
+  return distribution_.D(wh) * Fresnel(cos_h) * distribution_.G2(wo, wi) / (4.0 * (wo.z * wi.z));
 }
 
 double CookTorranceLobe::Pdf(const Vec3& wo, const Vec3& wi) const {

@@ -35,7 +35,8 @@ const char* MicrofacetModelName(MicrofacetModel model) {
 }
 
 double ErfcInv(double z) {
-  WEFT_DCHECK(z > 0 && z < 2);
+  if (!(z > 0)) return INFINITY;
+  if (!(z < 2)) return -INFINITY;
   if (z > 1.0) return -ErfcInv(2.0 - z);
   if (z == 1.0) return 0.0;
   // Newton on g(x) = ln erfc(x) - ln z. g is concave and decreasing (erfc is log-concave), and

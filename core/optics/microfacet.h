@@ -64,8 +64,9 @@ class MicrofacetDistribution {
   // Smith masking G1(w) in [0, 1].
   double G1(const Vec3& w) const { return 1.0 / (1.0 + Lambda(w)); }
   // Height-correlated Smith shadowing-masking G2(wo, wi) in [0, 1].
+  // Symmetric in its arguments bit for bit (the two Lambdas are added first).
   double G2(const Vec3& wo, const Vec3& wi) const {
-    return 1.0 / (1.0 + Lambda(wo) + Lambda(wi));
+    return 1.0 / (1.0 + (Lambda(wo) + Lambda(wi)));
   }
   // Density of visible normals D_w(wm) [1/sr]; 0 unless w.z > 0, wm.z > 0 and w.wm > 0.
   double VisibleD(const Vec3& w, const Vec3& wm) const;
@@ -87,7 +88,8 @@ class MicrofacetDistribution {
 // max(0, cos theta - x sin theta) exp(-x^2 - y^2). Exposed for tests.
 Point2 SampleBeckmannVisibleSlopes(double cos_theta, Point2 u);
 
-// Inverse of the complementary error function for z in (0, 2): erfc(ErfcInv(z)) == z to a few ulp.
+// Inverse of the complementary error function: erfc(ErfcInv(z)) == z to ~1e-13 relative for
+// z in (0, 2); +infinity for z <= 0, -infinity for z >= 2.
 double ErfcInv(double z);
 
 }  // namespace weft
