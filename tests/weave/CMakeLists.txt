@@ -1,0 +1,2 @@
+weft_test(weave_test SOURCES weave_test.cpp spline_test.cpp fabric_test.cpp tube_test.cpp mesh_io_test.cpp
+          LIBS weft_weave)
