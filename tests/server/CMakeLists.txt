@@ -1,2 +1,6 @@
 # Service storage: job store, blob store / result cache, task pool (no network needed).
 weft_test(job_store_test SOURCES job_store_test.cpp LIBS weft_store SQLite::SQLite3)
+weft_test(canonical_test SOURCES canonical_test.cpp LIBS weft_cache)
+weft_test(blob_store_test SOURCES blob_store_test.cpp LIBS weft_cache)
+weft_test(result_cache_test SOURCES result_cache_test.cpp LIBS weft_cache)
+weft_test(task_pool_test SOURCES task_pool_test.cpp LIBS weft_pool)
