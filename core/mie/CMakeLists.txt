@@ -1,0 +1,1 @@
+weft_library(mie SOURCES mie.cpp lognormal.cpp DEPS weft_base)

@@ -1,0 +1,366 @@
+// Mie series for a homogeneous sphere. Notation follows Bohren & Huffman (1983), ch. 4:
+//   psi_n(x) = x j_n(x), eta_n(x) = x y_n(x), xi_n = psi_n + i eta_n = x h_n^(1)(x),
+//   D_n(z) = psi_n'(z) / psi_n(z),
+//   a_n = [(D_n(mx)/m + n/x) psi_n - psi_{n-1}] / [(D_n(mx)/m + n/x) xi_n - xi_{n-1}],
+//   b_n = [(m D_n(mx) + n/x) psi_n - psi_{n-1}] / [(m D_n(mx) + n/x) xi_n - xi_{n-1}]
+// (BH eq. 4.88). Why each numerical choice is made is in docs/mie.md.
+#include "core/mie/mie.h"
+
+#include <algorithm>
+#include <cerrno>
+#include <cctype>
+#include <cfloat>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+
+#include "core/base/math.h"
+
+namespace weft::mie {
+namespace {
+
+using Complex = std::complex<double>;
+
+constexpr double kMaxX = 2e4;
+constexpr double kMaxMx = 2e7;
+// Terms beyond Wiscombe's count that may be added while they still matter.
+constexpr int kExtraTerms = 16;
+// Stop once (2n+1)^2 (|a_n|^2 + |b_n|^2) falls below this fraction of its largest value.
+constexpr double kTermTolerance2 = 1e-34;
+// Below this Q_sca the phase function is taken from the m -> 1 limit shape.
+constexpr double kTinyQsca = 1e-280;
+constexpr double kShapeOffset = 1e-8;
+
+std::string Num(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.17g", v);
+  return buf;
+}
+
+// D_n(z) from Lentz's (1976) continued fraction for the Bessel ratio
+//   J_{nu-1}(z) / J_nu(z) = b_0 - 1/(b_1 - 1/(b_2 - ...)),  b_j = 2 (nu + j) / z,  nu = n + 1/2,
+// (from J_{nu-1} + J_{nu+1} = (2 nu / z) J_nu), evaluated with the modified Lentz algorithm
+// (Thompson & Barnett 1986), and D_n(z) = J_{n-1/2}(z)/J_{n+1/2}(z) - n/z. The fraction converges
+// for every z (J is the minimal solution, Pincherle's theorem); it needs about |z| - n terms when
+// n < |z|, so the cost is bounded by O(|m| x), without the O(|m| x) memory a downward recurrence
+// from n ~ |m| x would need.
+template <typename T>
+T LogDerivativeCF(int n, T z) {
+  const T inv_z = T(1.0) / z;
+  const double nu = n + 0.5;
+  const double tiny = 1e-300;
+  T f = (2.0 * nu) * inv_z;
+  if (f == T(0.0)) f = T(tiny);
+  T c = f;
+  T d = T(0.0);
+  const double max_iter = 10.0 * std::abs(z) + 10000.0;
+  for (int j = 1; j < max_iter; ++j) {
+    const T b = (2.0 * (nu + j)) * inv_z;
+    d = b - d;
+    if (d == T(0.0)) d = T(tiny);
+    d = T(1.0) / d;
+    c = b - T(1.0) / c;
+    if (c == T(0.0)) c = T(tiny);
+    const T delta = c * d;
+    f *= delta;
+    if (std::abs(delta - T(1.0)) < 4 * DBL_EPSILON) break;
+  }
+  return f - static_cast<double>(n) * inv_z;
+}
+
+// R_n(z) = D_n(z) - (n+1)/z, the part of the log-derivative that remains after its leading
+// small-z term, by the downward recurrence R_{n-1} = -z / (2n + 1 + z R_n) (which is BH eq. 4.89,
+// D_{n-1} = n/z - 1/(D_n + n/z), rewritten; stable downwards for all z). Keeping R instead of D
+// lets the numerators of a_n, b_n cancel their O(1/x) terms analytically when x is small.
+// Started two orders above `hi` from the continued fraction: subtracting (n+1)/z there costs
+// relative accuracy when |z| << n, but each downward step damps that error by |z/(2n)|^2.
+// Fills out[n] = R_n(z) for n = lo..hi (entries below lo are left 0).
+template <typename T>
+void RemainderLogDerivatives(T z, int lo, int hi, std::vector<T>* out) {
+  out->assign(hi + 1, T(0.0));
+  const int start = hi + 2;
+  T r = LogDerivativeCF(start, z) - static_cast<double>(start + 1) / z;
+  for (int n = start; n > lo; --n) {
+    T den = static_cast<double>(2 * n + 1) + z * r;
+    if (den == T(0.0)) den = T(1e-300);  // an exact pole: keep the recurrence finite
+    r = -z / den;
+    if (n - 1 <= hi) (*out)[n - 1] = r;
+  }
+}
+
+// The series for a given m (m != 1), filling coefficients and efficiencies.
+MieCoefficients Series(Complex m, double x) {
+  MieCoefficients out;
+  out.x = x;
+  const int n_w = WiscombeTerms(x);
+  const int n_max = n_w + kExtraTerms;
+
+  // R_n(mx) and R_n(x), n = 0..n_max (R_n(x) only where n > x).
+  const Complex z = m * x;
+  std::vector<Complex> rm;
+  RemainderLogDerivatives(z, 0, n_max, &rm);
+  // Orders n >= n_ratio (n > x) take psi_n from the ratio form and the rearranged numerators.
+  const int n_ratio = static_cast<int>(std::floor(x)) + 1;
+  std::vector<double> rx;
+  if (n_ratio <= n_max) RemainderLogDerivatives(x, n_ratio, n_max, &rx);
+  // 1 - m^2, formed as (1 - m)(1 + m) so that it keeps its digits when m is near 1.
+  const Complex one_minus_m2 = (1.0 - m) * (1.0 + m);
+
+  const Complex inv_m = 1.0 / m;
+  const double sx = std::sin(x), cx = std::cos(x);
+  double psi_prev = sx;    // psi_0
+  double eta_prev = -cx;   // eta_0
+  double psi = 0, eta = -cx / x - sx;  // eta_1; psi_1 below
+  if (1 < n_ratio) {
+    psi = sx / x - cx;
+  } else {
+    psi = psi_prev / (rx[1] + 3.0 / x);
+  }
+
+  out.a.reserve(n_max);
+  out.b.reserve(n_max);
+  double sum_sca = 0, sum_abs = 0, tmax = 0;
+  Complex back = 0;
+  for (int n = 1; n <= n_max; ++n) {
+    if (n > 1) {
+      // Advance psi, eta from order n-1 to n.
+      const double f = (2.0 * n - 1.0) / x;
+      const double eta_next = f * eta - eta_prev;
+      // psi_{n-1} = psi_n (D_n(x) + n/x) = psi_n (R_n(x) + (2n+1)/x): no cancellation for n > x.
+      const double psi_next = (n < n_ratio) ? f * psi - psi_prev : psi / (rx[n] + (2.0 * n + 1.0) / x);
+      psi_prev = psi;
+      eta_prev = eta;
+      psi = psi_next;
+      eta = eta_next;
+    }
+    const double n_over_x = n / x;
+    const Complex dmn = rm[n] + static_cast<double>(n + 1) / z;  // D_n(mx)
+    const Complex ua = dmn * inv_m + n_over_x;
+    const Complex ub = dmn * m + n_over_x;
+    // Numerators P = u psi_n - psi_{n-1}. Where n > x, psi_{n-1} = psi_n (D_n(x) + n/x) turns
+    // them into psi_n (D_n(mx)/m - D_n(x)) and psi_n (m D_n(mx) - D_n(x)), whose leading
+    // (n+1)/x terms cancel exactly in terms of R (small-x forms without cancellation):
+    //   D_n(mx)/m - D_n(x) = (n+1)(1 - m^2)/(m^2 x) + R_n(mx)/m - R_n(x),
+    //   m D_n(mx) - D_n(x) = m R_n(mx) - R_n(x).
+    Complex pa, pb;
+    if (n < n_ratio) {
+      pa = ua * psi - psi_prev;
+      pb = ub * psi - psi_prev;
+    } else {
+      pa = psi * ((n + 1.0) * one_minus_m2 * inv_m * inv_m / x + rm[n] * inv_m - rx[n]);
+      pb = psi * (m * rm[n] - rx[n]);
+    }
+    const Complex den_a = pa + Complex(0.0, 1.0) * (ua * eta - eta_prev);
+    const Complex den_b = pb + Complex(0.0, 1.0) * (ub * eta - eta_prev);
+    const Complex an = pa / den_a;
+    const Complex bn = pb / den_b;
+    out.a.push_back(an);
+    out.b.push_back(bn);
+
+    const double w = 2.0 * n + 1.0;
+    const double sca = std::norm(an) + std::norm(bn);
+    // Re a_n - |a_n|^2 = Im(P conj Q) / |P + iQ|^2 with den = P + iQ, and the Wronskian
+    // psi_{n-1} eta_n - psi_n eta_{n-1} = -1 turns Im(P conj Q) into -Im(ua): exact 0 for k = 0.
+    const double ab = -std::imag(dmn * inv_m) / std::norm(den_a) -
+                      std::imag(dmn * m) / std::norm(den_b);
+    sum_sca += w * sca;
+    sum_abs += w * ab;
+    back += (n % 2 == 0 ? w : -w) * (an - bn);
+    const double t = w * w * sca;
+    tmax = std::max(tmax, t);
+    if (n >= n_w && t <= kTermTolerance2 * tmax) break;
+  }
+  const int terms = static_cast<int>(out.a.size());
+  double sum_g = 0;
+  for (int n = 1; n <= terms; ++n) {
+    const Complex an = out.a[n - 1], bn = out.b[n - 1];
+    if (n < terms) {
+      const Complex an1 = out.a[n], bn1 = out.b[n];
+      sum_g += n * (n + 2.0) / (n + 1.0) * std::real(an * std::conj(an1) + bn * std::conj(bn1));
+    }
+    sum_g += (2.0 * n + 1.0) / (n * (n + 1.0)) * std::real(an * std::conj(bn));
+  }
+  const double inv_x2 = 1.0 / (x * x);
+  MieResult& r = out.result;
+  r.terms = terms;
+  r.qsca = 2.0 * inv_x2 * sum_sca;
+  r.qabs = 2.0 * inv_x2 * sum_abs + 0.0;  // + 0.0 turns -0 into +0
+  if (r.qabs < 0) r.qabs = 0;              // round-off only: each term is >= 0 for k >= 0
+  r.qext = r.qsca + r.qabs;
+  r.qback = std::norm(back) * inv_x2;
+  r.g = r.qsca > 0 ? 4.0 * inv_x2 * sum_g / r.qsca : 0.0;
+  return out;
+}
+
+}  // namespace
+
+std::string MieResult::ToString() const {
+  return "MieResult{qext=" + Num(qext) + ", qsca=" + Num(qsca) + ", qabs=" + Num(qabs) +
+         ", qback=" + Num(qback) + ", g=" + Num(g) + ", terms=" + std::to_string(terms) + "}";
+}
+
+int WiscombeTerms(double x) {
+  // Wiscombe (1980), Appl. Opt. 19, 1505, eq. (R.1) of the NCAR note: N = x + c x^(1/3) + d.
+  const double c = std::cbrt(x);
+  double n;
+  if (x <= 8) {
+    n = x + 4.0 * c + 1.0;
+  } else if (x < 4200) {
+    n = x + 4.05 * c + 2.0;
+  } else {
+    n = x + 4.0 * c + 2.0;
+  }
+  return std::max(1, static_cast<int>(std::ceil(n)));
+}
+
+Status ValidateMieInput(std::complex<double> m, double x) {
+  if (!std::isfinite(x)) return InvalidArgument("x", "must be finite, got " + Num(x));
+  if (!(x > 0)) return InvalidArgument("x", "must be > 0, got " + Num(x));
+  if (x > kMaxX) return InvalidArgument("x", "must be <= 2e4, got " + Num(x));
+  if (!std::isfinite(m.real()) || !std::isfinite(m.imag())) {
+    return InvalidArgument("m", "must be finite, got " + Num(m.real()) + "+" + Num(m.imag()) + "i");
+  }
+  if (!(m.real() > 0)) return InvalidArgument("m", "real part n must be > 0, got " + Num(m.real()));
+  if (m.imag() < 0) {
+    return InvalidArgument("m", "imaginary part k must be >= 0 (k > 0 absorbs), got " + Num(m.imag()));
+  }
+  if (std::abs(m) * x > kMaxMx) {
+    return InvalidArgument("m", "|m| x must be <= 2e7, got " + Num(std::abs(m) * x));
+  }
+  return Status::Ok();
+}
+
+StatusOr<MieCoefficients> ComputeCoefficients(std::complex<double> m, double x) {
+  WEFT_RETURN_IF_ERROR(ValidateMieInput(m, x));
+  if (m == Complex(1.0, 0.0)) {
+    // No scatterer: every coefficient is zero. Keep the m -> 1 limit shape for Phase().
+    MieCoefficients shape = Series(Complex(1.0 + kShapeOffset, 0.0), x);
+    shape.amplitude_scale = 0;
+    const double g = shape.result.g;
+    const int terms = shape.result.terms;
+    shape.result = MieResult{};
+    shape.result.g = g;
+    shape.result.terms = terms;
+    return shape;
+  }
+  MieCoefficients c = Series(m, x);
+  if (!(c.result.qsca > kTinyQsca)) {
+    // Q_sca underflowed (|m - 1| and x both tiny): efficiencies stay, the shape is the limit.
+    const Complex dir = (m - 1.0) / std::abs(m - 1.0);
+    MieCoefficients shape = Series(1.0 + kShapeOffset * dir, x);
+    shape.amplitude_scale = 0;
+    const double g = shape.result.g;
+    shape.result = c.result;
+    shape.result.g = g;
+    c = std::move(shape);
+  }
+  for (double v : {c.result.qext, c.result.qsca, c.result.qabs, c.result.qback, c.result.g}) {
+    if (!std::isfinite(v)) return Internal("mie: non-finite result " + c.result.ToString());
+  }
+  return c;
+}
+
+Amplitudes MieCoefficients::AmplitudesAt(double mu) const {
+  // Angular functions pi_n, tau_n by upward recurrence (BH eq. 4.47), exact at mu = +-1.
+  Complex s1 = 0, s2 = 0;
+  double pi_prev = 0, pi = 1;
+  const int terms = static_cast<int>(a.size());
+  for (int n = 1; n <= terms; ++n) {
+    const double tau = n * mu * pi - (n + 1) * pi_prev;
+    const double f = (2.0 * n + 1.0) / (n * (n + 1.0));
+    s1 += f * (a[n - 1] * pi + b[n - 1] * tau);
+    s2 += f * (a[n - 1] * tau + b[n - 1] * pi);
+    const double pi_next = ((2.0 * n + 1.0) * mu * pi - (n + 1.0) * pi_prev) / n;
+    pi_prev = pi;
+    pi = pi_next;
+  }
+  return {amplitude_scale * s1, amplitude_scale * s2};
+}
+
+double MieCoefficients::Phase(double mu) const {
+  // The shape always comes from a, b (which for amplitude_scale == 0 hold the limit shape), so
+  // normalise with the Q_sca of those same coefficients.
+  Complex s1 = 0, s2 = 0;
+  double pi_prev = 0, pi = 1, sum = 0;
+  const int terms = static_cast<int>(a.size());
+  for (int n = 1; n <= terms; ++n) {
+    const double tau = n * mu * pi - (n + 1) * pi_prev;
+    const double f = (2.0 * n + 1.0) / (n * (n + 1.0));
+    s1 += f * (a[n - 1] * pi + b[n - 1] * tau);
+    s2 += f * (a[n - 1] * tau + b[n - 1] * pi);
+    sum += (2.0 * n + 1.0) * (std::norm(a[n - 1]) + std::norm(b[n - 1]));
+    const double pi_next = ((2.0 * n + 1.0) * mu * pi - (n + 1.0) * pi_prev) / n;
+    pi_prev = pi;
+    pi = pi_next;
+  }
+  // x^2 Q_sca = 2 sum; p = (|S1|^2 + |S2|^2) / (2 pi x^2 Q_sca).
+  if (!(sum > 0)) return 1.0 / kFourPi;
+  return (std::norm(s1) + std::norm(s2)) / (kFourPi * sum);
+}
+
+StatusOr<MieResult> Compute(std::complex<double> m, double x) {
+  auto c = ComputeCoefficients(m, x);
+  if (!c.ok()) return c.status();
+  return c->result;
+}
+
+StatusOr<MieAngular> ComputeAngular(std::complex<double> m, double x, const std::vector<double>& mus) {
+  for (size_t i = 0; i < mus.size(); ++i) {
+    if (!(mus[i] >= -1.0 && mus[i] <= 1.0)) {
+      return InvalidArgument("mus[" + std::to_string(i) + "]", "must be in [-1, 1], got " + Num(mus[i]));
+    }
+  }
+  auto c = ComputeCoefficients(m, x);
+  if (!c.ok()) return c.status();
+  MieAngular out;
+  out.result = c->result;
+  out.amplitudes.reserve(mus.size());
+  out.phase.reserve(mus.size());
+  for (double mu : mus) {
+    out.amplitudes.push_back(c->AmplitudesAt(mu));
+    out.phase.push_back(c->Phase(mu));
+  }
+  return out;
+}
+
+StatusOr<std::complex<double>> ParseComplexIndex(const std::string& text) {
+  const std::string field = "m";
+  if (text.empty()) return InvalidArgument(field, "is empty; expected e.g. 1.55+0.01i");
+  auto parse = [](const std::string& s, double* v) {
+    if (s.empty() || std::isspace(static_cast<unsigned char>(s[0]))) return false;
+    char* end = nullptr;
+    errno = 0;
+    *v = std::strtod(s.c_str(), &end);
+    return end != s.c_str() && *end == '\0' && errno != ERANGE && std::isfinite(*v);
+  };
+  // The sign that separates real and imaginary parts: the last + or - not at the start and not
+  // part of an exponent.
+  size_t split = std::string::npos;
+  for (size_t i = 1; i < text.size(); ++i) {
+    if ((text[i] == '+' || text[i] == '-') && text[i - 1] != 'e' && text[i - 1] != 'E') split = i;
+  }
+  const char last = text.back();
+  const bool has_imag = (last == 'i' || last == 'j');
+  double re = 0, im = 0;
+  if (!has_imag) {
+    if (split != std::string::npos || !parse(text, &re)) {
+      return InvalidArgument(field, "'" + text + "' is not a number or n+ki (e.g. 1.55+0.01i)");
+    }
+    return Complex(re, 0.0);
+  }
+  if (split == std::string::npos) {
+    return InvalidArgument(field, "'" + text + "' has no real part; expected n+ki (e.g. 1.55+0.01i)");
+  }
+  const std::string re_text = text.substr(0, split);
+  std::string im_text = text.substr(split, text.size() - split - 1);
+  if (im_text == "+" || im_text == "-") im_text += "1";  // "1.5+i"
+  if (!parse(re_text, &re)) {
+    return InvalidArgument(field, "real part '" + re_text + "' of '" + text + "' is not a finite number");
+  }
+  if (!parse(im_text, &im)) {
+    return InvalidArgument(field, "imaginary part '" + im_text + "' of '" + text + "' is not a finite number");
+  }
+  return Complex(re, im);
+}
+
+}  // namespace weft::mie

@@ -1,0 +1,1 @@
+weft_test(mie_test SOURCES mie_test.cpp LIBS weft_mie)
