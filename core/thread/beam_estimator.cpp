@@ -1,0 +1,304 @@
+// The collimated-beam estimator (docs/thread.md, "Estimator (b)").
+//
+// World: axis z, light travelling along -wi with wi = (sin a, 0, cos a) (a = alpha, the inclination
+// to the axis; the light's transverse direction is +x). A photon enters at impact parameter
+// b ~ U(-R, R); it exits at angular position psi_B with direction wo. In B's frame
+// wi_B = (cos a, sin a sin psi_B, sin a cos psi_B): polar axis x, polar angle a, azimuth psi_B, so
+// d omega_i = sin a da dpsi. One photon carries E_perp 2R L sin a / N of power; B's bin has area
+// R dpsi L; alpha has density p(a). Per photon and exit the tally X = w 2 sin^2 a / p(a) gives
+//     E[sum X 1{cell, bin}] / N = integral_cell d omega_i integral_bin f cos theta_o d omega_o,
+// so f(cell, bin) = sum X / (N Omega_cell Omega_perp,bin). We sample p(a) = (2/pi) sin^2 a
+// (restricted to the inclinations that reach the selected cells), which makes X = pi P_domain w
+// constant: every photon counts the same.
+#include <algorithm>
+#include <cmath>
+
+#include "core/base/math.h"
+#include "core/optics/fresnel.h"
+#include "core/thread/estimators.h"
+
+namespace weft::thread::internal {
+namespace {
+
+// F(a) = P(alpha <= a) for p = (2/pi) sin^2 on [0, pi].
+double AlphaCdf(double a) { return (a - std::sin(a) * std::cos(a)) / kPi; }
+
+// Solves AlphaCdf(a) = v on [lo, hi] (monotone) by safeguarded Newton.
+double InvertAlphaCdf(double v, double lo, double hi) {
+  double a = 0.5 * (lo + hi);
+  for (int it = 0; it < 100; ++it) {
+    const double f = AlphaCdf(a) - v;
+    if (f > 0) hi = a; else lo = a;
+    const double d = (2.0 / kPi) * Sqr(std::sin(a));
+    double next = d > 0 ? a - f / d : 0.5 * (lo + hi);
+    if (!(next > lo && next < hi)) next = 0.5 * (lo + hi);
+    if (std::abs(next - a) < 1e-15 || hi - lo < 1e-15) return next;
+    a = next;
+  }
+  return a;
+}
+
+struct Interval {
+  double lo, hi;
+};
+
+// Inclinations that can reach the selected incident cells (and their mirror images when folding):
+// wi_B.x = cos a = sin theta cos phi over the cell.
+std::vector<Interval> AlphaDomain(const BrdfGrid& g, const std::vector<uint8_t>& selected, bool fold) {
+  bool all = true;
+  for (uint8_t s : selected) all = all && s;
+  if (all) return {{0.0, kPi}};
+  std::vector<Interval> raw;
+  const auto& te = g.theta_in.edges();
+  const auto& pe = g.phi_in.edges();
+  for (size_t ti = 0; ti < g.theta_in.bins(); ++ti) {
+    for (size_t pi = 0; pi < g.phi_in.bins(); ++pi) {
+      if (!selected[ti * g.phi_in.bins() + pi]) continue;
+      double xmin = 1, xmax = -1;
+      const int n = 24;
+      for (int i = 0; i <= n; ++i) {
+        const double th = te[ti] + (te[ti + 1] - te[ti]) * i / n;
+        for (int j = 0; j <= n; ++j) {
+          const double ph = pe[pi] + (pe[pi + 1] - pe[pi]) * j / n;
+          const double x = std::sin(th) * std::cos(ph);
+          xmin = std::min(xmin, x);
+          xmax = std::max(xmax, x);
+        }
+      }
+      const double m = 0.02;  // margin for the sampling of the cell: a superset only costs photons
+      const Interval iv{std::acos(std::min(1.0, xmax + m)), std::acos(std::max(-1.0, xmin - m))};
+      raw.push_back(iv);
+      if (fold) raw.push_back({kPi - iv.hi, kPi - iv.lo});
+    }
+  }
+  std::sort(raw.begin(), raw.end(), [](const Interval& a, const Interval& b) { return a.lo < b.lo; });
+  std::vector<Interval> out;
+  for (const Interval& iv : raw) {
+    if (!out.empty() && iv.lo <= out.back().hi) out.back().hi = std::max(out.back().hi, iv.hi);
+    else out.push_back(iv);
+  }
+  return out;
+}
+
+struct BeamBatch {
+  std::vector<uint32_t> bins;   // cell index (incident bin * outgoing bins + outgoing bin)
+  std::vector<double> weights;  // K per record
+  std::vector<double> frac;     // [(alpha_bin * K + band) * 9 + quantity]
+  std::vector<uint64_t> frac_n; // photons per alpha bin
+  std::vector<double> cross;    // [((ai * n_cross + ao) * K + band) * 2 + {sum, sum of squares}]
+  TraceCounters counters;
+  uint64_t photons = 0;
+};
+
+}  // namespace
+
+StatusOr<VolumeRun> RunBeam(const ThreadJob& job, const ThreadModel& model,
+                            const std::vector<uint8_t>& selected, uint64_t task_offset, RunClock& clock) {
+  const VolumeOrder order =
+      job.effects.volume == VolumeEffect::kSingle ? VolumeOrder::kSingle : VolumeOrder::kMultiple;
+  auto tracer_or = ThreadTracer::Create(model, order);
+  if (!tracer_or.ok()) return tracer_or.status();
+  const ThreadTracer& tracer = *tracer_or;
+  const BrdfGrid& g = job.grid;
+  const size_t K = model.bands.size();
+  const size_t n_in = g.incident_bins(), n_out = g.outgoing_bins();
+  const size_t n_alpha = g.theta_out.bins();
+  const double R = model.radius_um, n_h = model.n_host;
+  const bool fold = job.fold_symmetries;
+  const size_t n_cross = 2 * n_alpha;
+  auto cross_bin = [n_cross](double incl) {
+    return std::min(n_cross - 1, static_cast<size_t>(std::max(0.0, incl) / kPi * n_cross));
+  };
+
+  const std::vector<Interval> domain = AlphaDomain(g, selected, fold);
+  std::vector<double> cum;  // cumulative probability of the domain's intervals
+  double p_dom = 0;
+  for (const Interval& iv : domain) {
+    p_dom += AlphaCdf(iv.hi) - AlphaCdf(iv.lo);
+    cum.push_back(p_dom);
+  }
+  const double X = kPi * p_dom;  // tally per photon weight (see the file comment)
+
+  const int S = std::max(1, job.strata);
+  const uint64_t per_batch = static_cast<uint64_t>(job.photons_per_batch);
+
+  auto work = [&](int task, uint64_t round) {
+    BeamBatch out;
+    out.frac.assign(n_alpha * K * 9, 0.0);
+    out.frac_n.assign(n_alpha, 0);
+    out.cross.assign(n_cross * n_cross * K * 2, 0.0);
+    Rng rng(job.seed, task_offset + static_cast<uint64_t>(task), round);
+    std::vector<double> scratch(4 * K), absorbed(K);
+    for (uint64_t p = 0; p < per_batch; ++p) {
+      out.photons++;
+      // Inclination: stratum `task` of the domain's probability.
+      const double u = (task + rng.Uniform()) / S * p_dom;
+      size_t j = 0;
+      while (j + 1 < domain.size() && u > cum[j]) ++j;
+      const double base = j == 0 ? 0.0 : cum[j - 1];
+      const double alpha = Clamp(InvertAlphaCdf(AlphaCdf(domain[j].lo) + (u - base), domain[j].lo, domain[j].hi),
+                                 domain[j].lo, domain[j].hi);
+      const double sa = std::sin(alpha), ca = std::cos(alpha);
+      const Vec3 wi(sa, 0.0, ca);
+      const double b = R * (2.0 * rng.Uniform() - 1.0);
+      const double x0 = std::sqrt(std::max(0.0, R * R - b * b));
+      const Vec3 n(x0 / R, b / R, 0.0);
+      const double cos_i = Dot(wi, n);
+      const double F = cos_i > 0 ? FresnelDielectric(cos_i, n_h) : 1.0;
+      const size_t ab = std::min(n_alpha - 1, static_cast<size_t>(std::min(alpha, kPi - alpha) / (0.5 * kPi) * n_alpha));
+      std::fill(absorbed.begin(), absorbed.end(), 0.0);
+      double exit_psi = 0;
+      bool exited = false;
+      const double* exit_w = nullptr;
+      Vec3 d;
+      if (cos_i > 0 && F < 1.0 && Refract(wi, n, n_h, &d)) {
+        tracer.Trace(x0, b, Normalize(d), 1.0 - F, rng, scratch.data(), absorbed.data(), &out.counters,
+                     [&](double psi, const Vec3& wo, const double* w, int) {
+                       exited = true;
+                       exit_psi = psi;
+                       exit_w = w;
+                       // Inclination cross-section (no folding: it is the reciprocity check).
+                       {
+                         const size_t ai = cross_bin(alpha), ao = cross_bin(std::acos(Clamp(wo.z, -1.0, 1.0)));
+                         double* q = &out.cross[(ai * n_cross + ao) * K * 2];
+                         for (size_t bnd = 0; bnd < K; ++bnd) {
+                           q[2 * bnd] += w[bnd];
+                           q[2 * bnd + 1] += w[bnd] * w[bnd];
+                         }
+                       }
+                       // Tally into the table: wi and wo in B's frame, plus mirror images.
+                       const Frame fb = SurfaceFrame(psi);
+                       const Vec3 wib(ca, sa * std::sin(psi), sa * std::cos(psi));
+                       const Vec3 wob = fb.ToLocal(wo);
+                       uint32_t cells[4];
+                       int counts[4];
+                       int nc = 0;
+                       const int images = fold ? 4 : 1;
+                       for (int im = 0; im < images; ++im) {
+                         const double sx = (im & 2) ? -1.0 : 1.0, sy = (im & 1) ? -1.0 : 1.0;
+                         const int ib = IncidentBin(g, Vec3(sx * wib.x, sy * wib.y, wib.z));
+                         const int ob = OutgoingBin(g, Vec3(sx * wob.x, sy * wob.y, wob.z));
+                         if (ib < 0 || ob < 0 || !selected[static_cast<size_t>(ib)]) continue;
+                         const uint32_t c = static_cast<uint32_t>(static_cast<size_t>(ib) * n_out + static_cast<size_t>(ob));
+                         int k = 0;
+                         while (k < nc && cells[k] != c) ++k;
+                         if (k == nc) { cells[nc] = c; counts[nc] = 0; ++nc; }
+                         counts[k]++;
+                       }
+                       for (int k = 0; k < nc; ++k) {
+                         out.bins.push_back(cells[k]);
+                         const double s = X * counts[k] / images;
+                         for (size_t bnd = 0; bnd < K; ++bnd) out.weights.push_back(s * w[bnd]);
+                       }
+                     });
+      }
+      // Fractions of this photon's power.
+      out.frac_n[ab]++;
+      const bool lit = exited && std::cos(exit_psi) > 0;
+      for (size_t bnd = 0; bnd < K; ++bnd) {
+        const double we = exited ? exit_w[bnd] : 0.0;
+        const double r = F + (lit ? we : 0.0), t = (exited && !lit) ? we : 0.0;
+        const double a = 1.0 - r - t, at = absorbed[bnd];
+        double* q = &out.frac[(ab * K + bnd) * 9];
+        q[0] += r; q[1] += r * r; q[2] += t; q[3] += t * t; q[4] += a; q[5] += a * a;
+        q[6] += at; q[7] += at * at; q[8] += F;
+      }
+    }
+    return out;
+  };
+
+  VolumeRun run;
+  std::vector<double> S1(n_in * n_out * K, 0.0), S2(n_in * n_out * K, 0.0);
+  std::vector<double> frac(n_alpha * K * 9, 0.0);
+  std::vector<uint64_t> frac_n(n_alpha, 0);
+  std::vector<double> cross(n_cross * n_cross * K * 2, 0.0);
+  auto merge = [&](BeamBatch&& b) {
+    for (size_t r = 0; r < b.bins.size(); ++r) {
+      double* s1 = &S1[static_cast<size_t>(b.bins[r]) * K];
+      double* s2 = &S2[static_cast<size_t>(b.bins[r]) * K];
+      const double* w = &b.weights[r * K];
+      for (size_t k = 0; k < K; ++k) {
+        s1[k] += w[k];
+        s2[k] += w[k] * w[k];
+      }
+    }
+    for (size_t i = 0; i < frac.size(); ++i) frac[i] += b.frac[i];
+    for (size_t i = 0; i < n_alpha; ++i) frac_n[i] += b.frac_n[i];
+    for (size_t i = 0; i < cross.size(); ++i) cross[i] += b.cross[i];
+    run.counters.Add(b.counters);
+    run.photons += b.photons;
+  };
+
+  // Normalisation per cell: 1 / (Omega_cell Omega_perp_bin).
+  std::vector<double> norm(n_in * n_out, 0.0);
+  for (size_t ti = 0; ti < g.theta_in.bins(); ++ti)
+    for (size_t pi = 0; pi < g.phi_in.bins(); ++pi)
+      for (size_t to = 0; to < g.theta_out.bins(); ++to)
+        for (size_t po = 0; po < g.phi_out.bins(); ++po) {
+          const size_t ib = ti * g.phi_in.bins() + pi, ob = to * g.phi_out.bins() + po;
+          norm[ib * n_out + ob] = 1.0 / (IncidentSolidAngle(g, ti, pi) * ProjectedSolidAngle(g, to, po));
+        }
+  auto finish = [&]() {
+    const double N = static_cast<double>(run.photons);
+    run.value.assign(S1.size(), 0.0);
+    run.se.assign(S1.size(), 0.0);
+    for (size_t c = 0; c < n_in * n_out; ++c) {
+      for (size_t k = 0; k < K; ++k) {
+        const size_t i = c * K + k;
+        if (S1[i] == 0) continue;
+        run.value[i] = S1[i] / N * norm[c];
+        const double var = std::max(0.0, S2[i] - S1[i] * S1[i] / N) / (N * (N - 1));
+        run.se[i] = std::sqrt(var) * norm[c];
+      }
+    }
+    run.error = EnergyWeightedError(g, K, run.value, run.se, nullptr);
+  };
+
+  const uint64_t budget = job.accuracy.photons;
+  const uint64_t per_round = per_batch * static_cast<uint64_t>(S);
+  const uint64_t rounds = std::max<uint64_t>(1, (budget + per_round - 1) / per_round);
+  for (uint64_t round = 0; round < rounds; ++round) {
+    RunRound(job.threads, S, round, work, merge);
+    finish();
+    if (AfterRound(job, clock, run.photons, budget, run.error, &run)) break;
+  }
+  finish();
+
+  // Cross-section between inclination bands: Q / R = 4 pi integral sin^2 a P(Ao | a) da
+  // = 2 pi^2 P_domain E[w 1{Ai} 1{Ao}].
+  {
+    const double N = static_cast<double>(run.photons);
+    run.cross.assign(n_cross * n_cross * K, 0.0);
+    run.cross_se.assign(run.cross.size(), 0.0);
+    const double scale = 2.0 * kPi * kPi * p_dom;
+    for (size_t i = 0; i < run.cross.size(); ++i) {
+      const double s1 = cross[2 * i], s2 = cross[2 * i + 1];
+      run.cross[i] = scale * s1 / N;
+      run.cross_se[i] = scale * std::sqrt(std::max(0.0, s2 - s1 * s1 / N) / (N * (N - 1)));
+    }
+  }
+  // Fractions.
+  run.fractions.resize(n_alpha * K);
+  for (size_t ab = 0; ab < n_alpha; ++ab) {
+    for (size_t k = 0; k < K; ++k) {
+      FractionRow& fr = run.fractions[ab * K + k];
+      fr.alpha_lo_deg = 90.0 * ab / n_alpha;
+      fr.alpha_hi_deg = 90.0 * (ab + 1) / n_alpha;
+      fr.wavelength_nm = model.bands[k].wavelength_nm;
+      fr.photons = frac_n[ab];
+      const double n = static_cast<double>(frac_n[ab]);
+      if (n < 2) continue;
+      const double* q = &frac[(ab * K + k) * 9];
+      auto mean = [&](int i) { return q[i] / n; };
+      auto se = [&](int i) { return std::sqrt(std::max(0.0, q[i + 1] - q[i] * q[i] / n) / (n * (n - 1))); };
+      fr.reflected = mean(0); fr.reflected_se = se(0);
+      fr.transmitted = mean(2); fr.transmitted_se = se(2);
+      fr.absorbed = mean(4); fr.absorbed_se = se(4);
+      fr.absorbed_tallied = mean(6); fr.absorbed_tallied_se = se(6);
+      fr.reflected_specular = q[8] / n;
+    }
+  }
+  return run;
+}
+
+}  // namespace weft::thread::internal

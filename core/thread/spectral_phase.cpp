@@ -1,0 +1,120 @@
+#include "core/thread/spectral_phase.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include "core/base/math.h"
+
+namespace weft::thread {
+
+StatusOr<SpectralPhaseTable> SpectralPhaseTable::Build(
+    const std::vector<std::shared_ptr<const PhaseFunction>>& phases, int n_uniform) {
+  if (phases.empty()) return InvalidArgument("phases", "at least one band is required");
+  if (n_uniform < 16) return InvalidArgument("n_uniform", "must be >= 16");
+  SpectralPhaseTable t;
+  t.bands_ = phases.size();
+  for (const auto& p : phases) t.identical_ = t.identical_ && p.get() == phases[0].get();
+
+  // Nodes in theta: geometric near both poles, uniform in between; mu = cos theta, increasing.
+  const double dtheta = kPi / n_uniform;
+  std::vector<double> thetas;
+  for (double th = 1e-5; th < dtheta; th *= 1.5) thetas.push_back(th);
+  for (int i = 1; i < n_uniform; ++i) thetas.push_back(i * dtheta);
+  for (double th = 1e-5; th < dtheta; th *= 1.5) thetas.push_back(kPi - th);
+  std::sort(thetas.begin(), thetas.end());
+  t.mus_.push_back(-1.0);
+  for (auto it = thetas.rbegin(); it != thetas.rend(); ++it) {
+    const double mu = std::cos(*it);
+    if (mu > t.mus_.back() && mu < 1.0) t.mus_.push_back(mu);
+  }
+  t.mus_.push_back(1.0);
+
+  const size_t n = t.mus_.size(), nb = t.bands_;
+  t.values_.assign(n * nb, 0.0);
+  t.cdf_.assign(n * nb, 0.0);
+  t.g_.assign(nb, 0.0);
+  IsotropicPhase iso;
+  for (size_t b = 0; b < nb; ++b) {
+    const PhaseFunction& src = phases[b] ? *phases[b] : static_cast<const PhaseFunction&>(iso);
+    for (size_t i = 0; i < n; ++i) {
+      const double v = src.Eval(t.mus_[i]);
+      if (!std::isfinite(v) || v < 0)
+        return InvalidArgument("phase[" + std::to_string(b) + "]", "density not finite or negative");
+      t.values_[i * nb + b] = v;
+    }
+    // Normalise the interpolant; its CDF and mean cosine (trapezoid is exact for linear pieces).
+    double total = 0, first = 0;
+    for (size_t i = 0; i + 1 < n; ++i) {
+      const double dm = t.mus_[i + 1] - t.mus_[i];
+      const double v0 = t.values_[i * nb + b], v1 = t.values_[(i + 1) * nb + b];
+      total += 0.5 * (v0 + v1) * dm;
+      // integral of mu * (linear) over the interval, exact.
+      const double m0 = t.mus_[i], m1 = t.mus_[i + 1];
+      first += dm * (v0 * (2 * m0 + m1) + v1 * (m0 + 2 * m1)) / 6.0;
+    }
+    if (!(total > 0)) return InvalidArgument("phase[" + std::to_string(b) + "]", "density is zero");
+    const double scale = 1.0 / (kTwoPi * total);
+    double acc = 0;
+    for (size_t i = 0; i < n; ++i) {
+      t.values_[i * nb + b] *= scale;
+      if (i > 0) {
+        acc += 0.5 * (t.values_[(i - 1) * nb + b] + t.values_[i * nb + b]) * kTwoPi *
+               (t.mus_[i] - t.mus_[i - 1]);
+      }
+      t.cdf_[i * nb + b] = acc;
+    }
+    for (size_t i = 0; i < n; ++i) t.cdf_[i * nb + b] /= acc;  // remove round-off: cdf(1) = 1
+    t.g_[b] = first / total;
+    t.g_error_ = std::max(t.g_error_, std::abs(t.g_[b] - src.MeanCosine()));
+  }
+  return t;
+}
+
+size_t SpectralPhaseTable::Interval(double mu) const {
+  auto it = std::upper_bound(mus_.begin(), mus_.end(), mu);
+  size_t i = (it == mus_.begin()) ? 0 : static_cast<size_t>(it - mus_.begin()) - 1;
+  return std::min(i, mus_.size() - 2);
+}
+
+double SpectralPhaseTable::Eval(size_t b, double mu) const {
+  if (!(mu >= -1.0 && mu <= 1.0)) return 0.0;
+  const size_t i = Interval(mu);
+  const double t = (mu - mus_[i]) / (mus_[i + 1] - mus_[i]);
+  return values_[i * bands_ + b] * (1 - t) + values_[(i + 1) * bands_ + b] * t;
+}
+
+void SpectralPhaseTable::EvalAll(double mu, double* out) const {
+  mu = Clamp(mu, -1.0, 1.0);
+  const size_t i = Interval(mu);
+  const double t = (mu - mus_[i]) / (mus_[i + 1] - mus_[i]);
+  const double* v0 = &values_[i * bands_];
+  const double* v1 = v0 + bands_;
+  for (size_t b = 0; b < bands_; ++b) out[b] = v0[b] * (1 - t) + v1[b] * t;
+}
+
+double SpectralPhaseTable::Sample(size_t b, double u) const {
+  // Find the interval by bisection on this band's CDF column.
+  size_t lo = 0, hi = mus_.size() - 1;
+  while (hi - lo > 1) {
+    const size_t mid = (lo + hi) / 2;
+    if (cdf_[mid * bands_ + b] <= u) lo = mid; else hi = mid;
+  }
+  const double c0 = cdf_[lo * bands_ + b], c1 = cdf_[hi * bands_ + b];
+  const double v0 = values_[lo * bands_ + b], v1 = values_[hi * bands_ + b];
+  const double dm = mus_[hi] - mus_[lo];
+  // Within the interval the CDF is c0 + 2 pi (v0 s + (v1 - v0) s^2 / (2 dm)), s = mu - mu_lo.
+  // Solve for s with the cancellation-free quadratic form.
+  const double target = (u - c0) / kTwoPi;
+  if (!(c1 > c0)) return mus_[lo];
+  const double a = 0.5 * (v1 - v0) / dm;
+  double s;
+  if (std::abs(a) * dm < 1e-12 * std::max(v0, 1e-300)) {
+    s = target / v0;
+  } else {
+    const double disc = std::max(0.0, v0 * v0 + 4 * a * target);
+    s = 2 * target / (v0 + std::sqrt(disc));
+  }
+  return Clamp(mus_[lo] + Clamp(s, 0.0, dm), -1.0, 1.0);
+}
+
+}  // namespace weft::thread

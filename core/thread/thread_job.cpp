@@ -1,0 +1,284 @@
+#include "core/thread/thread_job.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include "core/base/math.h"
+#include "core/optics/fresnel.h"
+#include "core/optics/cook_torrance.h"
+#include "core/optics/microfacet.h"
+#include "core/thread/estimators.h"
+
+namespace weft::thread {
+
+const char* EstimatorName(Estimator e) { return e == Estimator::kBeam ? "beam" : "vsf"; }
+
+Status ThreadJob::Validate() const {
+  WEFT_RETURN_IF_ERROR(model.Validate());
+  WEFT_RETURN_IF_ERROR(grid.Validate());
+  if (!(std::abs(grid.theta_in.lo()) < 1e-12 && std::abs(grid.theta_in.hi() - kPi) < 1e-12))
+    return InvalidArgument("output_grid", "thread tables need theta_in over [0, 180] degrees");
+  if (!(std::abs(grid.theta_out.lo()) < 1e-12 && std::abs(grid.theta_out.hi() - 0.5 * kPi) < 1e-12))
+    return InvalidArgument("output_grid", "thread tables need theta_out over [0, 90] degrees");
+  if (accuracy.photons < 16) return InvalidArgument("accuracy.photons", "must be >= 16");
+  if (!(accuracy.target_error >= 0 && std::isfinite(accuracy.target_error)))
+    return InvalidArgument("accuracy.target_error", "must be >= 0 (0: off)");
+  if (!(accuracy.time_budget_s >= 0 && std::isfinite(accuracy.time_budget_s)))
+    return InvalidArgument("accuracy.time_budget_s", "must be >= 0 (0: off)");
+  if (threads < 1 || threads > 256) return InvalidArgument("threads", "must be in [1, 256]");
+  if (photons_per_batch < 16 || photons_per_batch > (1 << 20))
+    return InvalidArgument("photons_per_batch", "must be in [16, 2^20]");
+  if (strata < 1 || strata > 4096) return InvalidArgument("strata", "must be in [1, 4096]");
+  if (loop_subsamples < 1 || loop_subsamples > 16)
+    return InvalidArgument("loop_subsamples", "must be in [1, 16]");
+  if (grid.incident_bins() * grid.outgoing_bins() >= (1ull << 32))
+    return InvalidArgument("output_grid", "too many cells");
+  for (size_t i = 0; i < effects.incident_directions.size(); ++i) {
+    const Vec3& w = effects.incident_directions[i];
+    if (!IsFinite(w) || std::abs(Length(w) - 1) > 1e-6)
+      return InvalidArgument("effects.incident_directions[" + std::to_string(i) + "]", "must be a unit vector");
+  }
+  return Status::Ok();
+}
+
+size_t ThreadResult::Index(size_t ti, size_t pi, size_t to, size_t po, size_t band) const {
+  return (((ti * grid.phi_in.bins() + pi) * grid.theta_out.bins() + to) * grid.phi_out.bins() + po) * bands() + band;
+}
+
+double ThreadResult::Value(size_t ti, size_t pi, size_t to, size_t po, size_t band) const {
+  const size_t i = Index(ti, pi, to, po, band);
+  return volume[i] + surface[i / bands()];
+}
+
+StatusOr<TabulatedBrdf> ThreadResult::ToTable(BrdfMetadata meta) const {
+  meta.wavelengths_nm = wavelengths_nm;
+  meta.convention = kThreadConvention;
+  meta.value_units = "1/sr";
+  meta.photons_per_incident_bin.assign(grid.incident_bins(), 0);
+  for (size_t i = 0; i < grid.incident_bins(); ++i)
+    if (incident_selected[i]) meta.photons_per_incident_bin[i] = photons_launched;
+  meta.error_estimates["energy_weighted_rel_error_volume"] = volume_error;
+  meta.error_estimates["energy_weighted_rel_error_total"] = total_error;
+  std::vector<float> v(volume.size()), e(volume.size());
+  for (size_t i = 0; i < volume.size(); ++i) {
+    v[i] = static_cast<float>(volume[i] + surface[i / bands()]);
+    e[i] = static_cast<float>(volume_se[i]);
+  }
+  return TabulatedBrdf::Create(grid, std::move(meta), std::move(v), std::move(e));
+}
+
+double EnergyWeightedError(const BrdfGrid& g, size_t K, const std::vector<double>& value,
+                           const std::vector<double>& se, const std::vector<double>* extra) {
+  const size_t n_in = g.incident_bins(), n_out = g.outgoing_bins();
+  double num = 0, den = 0;
+  for (size_t ib = 0; ib < n_in; ++ib) {
+    for (size_t to = 0; to < g.theta_out.bins(); ++to) {
+      for (size_t po = 0; po < g.phi_out.bins(); ++po) {
+        const size_t ob = to * g.phi_out.bins() + po;
+        const double proj = internal::ProjectedSolidAngle(g, to, po);
+        const size_t c = ib * n_out + ob;
+        for (size_t k = 0; k < K; ++k) {
+          const double f = value[c * K + k] + (extra ? (*extra)[c] : 0.0);
+          if (!(f > 0)) continue;
+          const double s = se[c * K + k];
+          num += proj * s * s / f;
+          den += proj * f;
+        }
+      }
+    }
+  }
+  return den > 0 ? std::sqrt(num / den) : 0.0;
+}
+
+std::vector<double> SurfaceTable(const BrdfGrid& g, const ThreadSurface& surface, int s) {
+  const CookTorranceLobe lobe(MicrofacetDistribution(surface.model, surface.roughness, surface.roughness),
+                             surface.index);
+  const size_t n_out = g.outgoing_bins();
+  std::vector<double> out(g.incident_bins() * n_out, 0.0);
+  // Sub-directions of a cell, uniform in solid angle (midpoints in cos theta and phi).
+  auto subdirs = [s](const BrdfAxis& th, const BrdfAxis& ph, size_t ti, size_t pi) {
+    std::vector<Vec3> d;
+    const double c0 = std::cos(th.edges()[ti]), c1 = std::cos(th.edges()[ti + 1]);
+    for (int i = 0; i < s; ++i)
+      for (int j = 0; j < s; ++j) {
+        const double c = c0 + (c1 - c0) * (i + 0.5) / s;
+        const double p = ph.edges()[pi] + (ph.edges()[pi + 1] - ph.edges()[pi]) * (j + 0.5) / s;
+        const double st = std::sqrt(std::max(0.0, 1 - c * c));
+        d.emplace_back(st * std::cos(p), st * std::sin(p), c);
+      }
+    return d;
+  };
+  std::vector<std::vector<Vec3>> wos(n_out);
+  for (size_t to = 0; to < g.theta_out.bins(); ++to)
+    for (size_t po = 0; po < g.phi_out.bins(); ++po)
+      wos[to * g.phi_out.bins() + po] = subdirs(g.theta_out, g.phi_out, to, po);
+  const double inv = 1.0 / (s * s * s * s);
+  for (size_t ti = 0; ti < g.theta_in.bins(); ++ti) {
+    if (g.theta_in.edges()[ti] >= 0.5 * kPi) continue;  // B faces away from the light
+    for (size_t pi = 0; pi < g.phi_in.bins(); ++pi) {
+      const auto wis = subdirs(g.theta_in, g.phi_in, ti, pi);
+      for (size_t ob = 0; ob < n_out; ++ob) {
+        double acc = 0;
+        for (const Vec3& wi : wis) {
+          if (!(wi.z > 0)) continue;
+          for (const Vec3& wo : wos[ob]) {
+            if (!(wo.z > 0)) continue;
+            acc += lobe.Eval(wo, wi) * wi.z;  // beam convention: f_CT cos theta_i
+          }
+        }
+        out[(ti * g.phi_in.bins() + pi) * n_out + ob] = acc * inv;
+      }
+    }
+  }
+  return out;
+}
+
+namespace internal {
+
+double ProjectedSolidAngle(const BrdfGrid& g, size_t to, size_t po) {
+  const double t0 = g.theta_out.edges()[to], t1 = g.theta_out.edges()[to + 1];
+  const double dp = g.phi_out.edges()[po + 1] - g.phi_out.edges()[po];
+  return 0.5 * (Sqr(std::sin(t1)) - Sqr(std::sin(t0))) * dp;
+}
+
+double IncidentSolidAngle(const BrdfGrid& g, size_t ti, size_t pi) {
+  const double t0 = g.theta_in.edges()[ti], t1 = g.theta_in.edges()[ti + 1];
+  const double dp = g.phi_in.edges()[pi + 1] - g.phi_in.edges()[pi];
+  return (std::cos(t0) - std::cos(t1)) * dp;
+}
+
+int IncidentBin(const BrdfGrid& g, const Vec3& w) {
+  double th, ph;
+  AnglesFromDirection(w, &th, &ph);
+  const int t = g.theta_in.Find(th), p = g.phi_in.Find(ph);
+  return (t < 0 || p < 0) ? -1 : t * static_cast<int>(g.phi_in.bins()) + p;
+}
+
+int OutgoingBin(const BrdfGrid& g, const Vec3& w) {
+  double th, ph;
+  AnglesFromDirection(w, &th, &ph);
+  const int t = g.theta_out.Find(th), p = g.phi_out.Find(ph);
+  return (t < 0 || p < 0) ? -1 : t * static_cast<int>(g.phi_out.bins()) + p;
+}
+
+bool AfterRound(const ThreadJob& job, RunClock& clock, uint64_t done, uint64_t budget, double error,
+                VolumeRun* run) {
+  const double el = clock.Elapsed();
+  const uint64_t all_done = clock.photons_before + done;
+  if (job.progress) {
+    ThreadProgress p;
+    p.photons_done = all_done;
+    p.photons_budget = clock.photons_total;
+    p.error = error;
+    p.elapsed_s = el;
+    const double rate = all_done > 0 ? el / static_cast<double>(all_done) : 0.0;
+    p.eta_s = rate * static_cast<double>(clock.photons_total > all_done ? clock.photons_total - all_done : 0);
+    if (job.accuracy.target_error > 0 && error > 0) {
+      // error ~ 1/sqrt(photons): photons needed = done (error / target)^2.
+      const double need = static_cast<double>(done) * Sqr(error / job.accuracy.target_error);
+      p.eta_s = std::min(p.eta_s, std::max(0.0, (need - static_cast<double>(done)) * rate));
+    }
+    job.progress(p);
+  }
+  if (job.cancel && job.cancel->load()) {
+    run->cancelled = true;
+    return true;
+  }
+  if (done >= budget) return true;
+  if (job.accuracy.target_error > 0 && error > 0 && error <= job.accuracy.target_error) {
+    run->stopped_by_target = true;
+    return true;
+  }
+  if (job.accuracy.time_budget_s > 0 && el >= job.accuracy.time_budget_s) {
+    run->stopped_by_time = true;
+    return true;
+  }
+  return false;
+}
+
+}  // namespace internal
+
+StatusOr<ThreadResult> RunThreadJob(const ThreadJob& job) {
+  WEFT_RETURN_IF_ERROR(job.Validate());
+  internal::RunClock clock;
+  ThreadResult res;
+  res.grid = job.grid;
+  const size_t K = job.model.bands.size();
+  for (const ThreadBand& b : job.model.bands) res.wavelengths_nm.push_back(b.wavelength_nm);
+  const size_t n_in = job.grid.incident_bins(), n_out = job.grid.outgoing_bins();
+
+  // Incident selection.
+  res.incident_selected.assign(n_in, job.effects.incident_directions.empty() ? 1 : 0);
+  for (const Vec3& w : job.effects.incident_directions) {
+    const int ib = internal::IncidentBin(job.grid, w);
+    if (ib >= 0) res.incident_selected[static_cast<size_t>(ib)] = 1;
+  }
+
+  // Surface part (deterministic: no photons).
+  res.surface.assign(n_in * n_out, 0.0);
+  if (job.effects.surface) res.surface = SurfaceTable(job.grid, job.model.surface, 2);
+  for (size_t ib = 0; ib < n_in; ++ib)
+    if (!res.incident_selected[ib])
+      std::fill(res.surface.begin() + ib * n_out, res.surface.begin() + (ib + 1) * n_out, 0.0);
+
+  res.volume.assign(n_in * n_out * K, 0.0);
+  res.volume_se.assign(res.volume.size(), 0.0);
+  res.alpha_bins = static_cast<int>(job.grid.theta_out.bins());
+  if (job.effects.volume != VolumeEffect::kNone) {
+    auto run_part = [&](const ThreadModel& m, uint64_t task_offset) {
+      return job.estimator == Estimator::kBeam
+                 ? internal::RunBeam(job, m, res.incident_selected, task_offset, clock)
+                 : internal::RunVsf(job, m, res.incident_selected, task_offset, clock);
+    };
+    std::vector<std::pair<size_t, internal::VolumeRun>> parts;  // (first band, run)
+    if (job.spectral == SpectralMode::kShared || K == 1) {
+      clock.photons_total = job.accuracy.photons;
+      auto r = run_part(job.model, 0);
+      if (!r.ok()) return r.status();
+      parts.emplace_back(0, std::move(r).value());
+    } else {
+      clock.photons_total = job.accuracy.photons * K;
+      for (size_t b = 0; b < K; ++b) {
+        ThreadModel m = job.model;
+        m.bands = {job.model.bands[b]};
+        auto r = run_part(m, (b + 1) * 1'000'000ull);  // disjoint task ids per band
+        if (!r.ok()) return r.status();
+        clock.photons_before += r->photons;
+        parts.emplace_back(b, std::move(r).value());
+        if (parts.back().second.cancelled) break;
+      }
+    }
+    res.fractions.assign(job.estimator == Estimator::kBeam ? res.alpha_bins * K : 0, FractionRow{});
+    const size_t n_cross2 = 4 * static_cast<size_t>(res.alpha_bins) * res.alpha_bins;
+    if (job.estimator == Estimator::kBeam) {
+      res.cross_section.assign(n_cross2 * K, 0.0);
+      res.cross_section_se.assign(n_cross2 * K, 0.0);
+    }
+    for (auto& [b0, run] : parts) {
+      const size_t Kp = run.value.size() / (n_in * n_out);
+      for (size_t c = 0; c < n_in * n_out; ++c)
+        for (size_t k = 0; k < Kp; ++k) {
+          res.volume[c * K + b0 + k] = run.value[c * Kp + k];
+          res.volume_se[c * K + b0 + k] = run.se[c * Kp + k];
+        }
+      for (size_t a = 0; a < static_cast<size_t>(res.alpha_bins) && !run.fractions.empty(); ++a)
+        for (size_t k = 0; k < Kp; ++k) res.fractions[a * K + b0 + k] = run.fractions[a * Kp + k];
+      for (size_t c = 0; c < n_cross2 && !run.cross.empty(); ++c)
+        for (size_t k = 0; k < Kp; ++k) {
+          res.cross_section[c * K + b0 + k] = run.cross[c * Kp + k];
+          res.cross_section_se[c * K + b0 + k] = run.cross_se[c * Kp + k];
+        }
+      res.counters.Add(run.counters);
+      res.photons_launched += run.photons;
+      res.stopped_by_target = res.stopped_by_target || run.stopped_by_target;
+      res.stopped_by_time = res.stopped_by_time || run.stopped_by_time;
+      if (run.cancelled) return Cancelled("thread job cancelled");
+    }
+  }
+  res.volume_error = EnergyWeightedError(job.grid, K, res.volume, res.volume_se, nullptr);
+  res.total_error = EnergyWeightedError(job.grid, K, res.volume, res.volume_se, &res.surface);
+  res.seconds = clock.Elapsed();
+  return res;
+}
+
+}  // namespace weft::thread

@@ -1,0 +1,47 @@
+#include "core/thread/tracer.h"
+
+#include <algorithm>
+#include <sstream>
+
+namespace weft::thread {
+
+void TraceCounters::Add(const TraceCounters& o) {
+  photons += o.photons;
+  collisions += o.collisions;
+  collisions_after_first += o.collisions_after_first;
+  wall_hits += o.wall_hits;
+  exits += o.exits;
+  roulette_kills += o.roulette_kills;
+  step_limit += o.step_limit;
+  max_order = std::max(max_order, o.max_order);
+}
+
+std::string TraceCounters::ToString() const {
+  std::ostringstream s;
+  s << "TraceCounters{photons=" << photons << " collisions=" << collisions
+    << " collisions_after_first=" << collisions_after_first << " wall_hits=" << wall_hits
+    << " exits=" << exits << " roulette_kills=" << roulette_kills << " step_limit=" << step_limit
+    << " max_order=" << max_order << "}";
+  return s.str();
+}
+
+StatusOr<ThreadTracer> ThreadTracer::Create(const ThreadModel& model, VolumeOrder order) {
+  WEFT_RETURN_IF_ERROR(model.Validate());
+  ThreadTracer t;
+  t.radius_ = model.radius_um;
+  t.n_host_ = model.n_host;
+  t.order_ = order;
+  std::vector<std::shared_ptr<const PhaseFunction>> phases;
+  for (const ThreadBand& b : model.bands) {
+    t.sigma_t_.push_back(b.sigma_t());
+    t.albedo_.push_back(b.albedo());
+    phases.push_back(b.phase);
+    t.same_sigma_t_ = t.same_sigma_t_ && b.sigma_t() == model.bands[0].sigma_t();
+  }
+  auto table = SpectralPhaseTable::Build(phases);
+  if (!table.ok()) return table.status();
+  t.phase_ = std::move(table).value();
+  return t;
+}
+
+}  // namespace weft::thread

@@ -1,0 +1,104 @@
+// Statistical agreement tests (label slow): the source's VSF estimator against the collimated-beam
+// estimator, and the shared-path spectral MIS against independent per-band runs.
+//
+// For two unbiased estimates of the same cells, z = (a - b) / sqrt(se_a^2 + se_b^2) has mean
+// square ~1 (the VSF loop's error adds cells in quadrature, an upper bound: mean z^2 <= 1 is
+// expected). A bias shows up as mean z^2 >> 1. We require mean z^2 < 1 + 5 sqrt(2 / n) (5 sigma of
+// the chi-square mean for n cells) and |z| > 3 in at most 1 % of the cells (0.27 % expected).
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+
+#include <gtest/gtest.h>
+
+#include "core/base/math.h"
+#include "tests/thread/thread_test_util.h"
+
+namespace weft::thread {
+namespace {
+
+using testing::Compare;
+using testing::HgBand;
+
+void ExpectAgreement(const testing::ZSummary& z, const std::string& what) {
+  ASSERT_GT(z.n, 100) << what;
+  EXPECT_LT(z.mean_z2, 1 + 5 * std::sqrt(2.0 / z.n)) << what << ": " << z.ToString();
+  EXPECT_LE(z.over3, std::max(3, z.n / 100)) << what << ": " << z.ToString();
+}
+
+TEST(ThreadEstimators, VsfAndBeamAgreeWithinMonteCarloError) {
+  ThreadJob job;
+  job.model.radius_um = 50;
+  job.model.bands = {HgBand(550, 0.06, 0.004, 0.5)};
+  job.grid = BrdfGrid::ThreadGrid(3, 12);  // 30-degree output cells
+  job.effects.surface = false;
+  job.seed = 21;
+  job.threads = 2;
+  job.photons_per_batch = 2048;
+  job.accuracy.photons = 1'000'000;
+  auto beam = RunThreadJob(job);
+  ASSERT_TRUE(beam.ok()) << beam.status().ToString();
+
+  job.estimator = Estimator::kVsf;
+  job.vsf_theta_bins = 9;   // 10-degree incident cells over A's hemisphere
+  job.vsf_phi_bins = 24;
+  job.vsf_psi_bins = 72;    // 5-degree steps of the loop around the circumference
+  job.loop_subsamples = 6;  // 36 directions per output incident cell in the loop
+  job.photons_per_batch = 4096;
+  job.accuracy.photons = 216ull * 4096;
+  auto vsf = RunThreadJob(job);
+  ASSERT_TRUE(vsf.ok()) << vsf.status().ToString();
+
+  const auto z = Compare(vsf->volume, vsf->volume_se, beam->volume, beam->volume_se, 0.2);
+  ExpectAgreement(z, "VSF vs beam");
+  // Integrated over the outgoing hemisphere (per incident cell), where the errors are small.
+  double worst = 0;
+  const size_t n_out = job.grid.outgoing_bins();
+  for (size_t ib = 0; ib < job.grid.incident_bins(); ++ib) {
+    double a = 0, b = 0, va = 0, vb = 0;
+    for (size_t to = 0; to < job.grid.theta_out.bins(); ++to)
+      for (size_t po = 0; po < job.grid.phi_out.bins(); ++po) {
+        const size_t i = ib * n_out + to * job.grid.phi_out.bins() + po;
+        const double t0 = job.grid.theta_out.edges()[to], t1 = job.grid.theta_out.edges()[to + 1];
+        const double w = 0.5 * (Sqr(std::sin(t1)) - Sqr(std::sin(t0))) * kTwoPi / 12;
+        a += w * vsf->volume[i];
+        b += w * beam->volume[i];
+        va += Sqr(w * vsf->volume_se[i]);
+        vb += Sqr(w * beam->volume_se[i]);
+      }
+    worst = std::max(worst, std::abs(a - b) / std::sqrt(va + vb));
+    if (std::getenv("WEFT_DEBUG")) std::printf("cell %zu: vsf %.5f beam %.5f z %.2f\n", ib, a, b, (a - b) / std::sqrt(va + vb));
+  }
+  EXPECT_LT(worst, 4.0) << "hemispherical integrals per incident cell";
+}
+
+TEST(ThreadEstimators, SharedSpectralPathsAreUnbiased) {
+  ThreadJob job;
+  job.model.radius_um = 40;
+  job.model.bands = {HgBand(450, 0.12, 0.03, 0.8), HgBand(550, 0.06, 0.01, 0.5),
+                     HgBand(650, 0.02, 0.001, 0.1)};
+  job.grid = BrdfGrid::ThreadGrid(3, 12);
+  job.effects.surface = false;
+  job.seed = 33;
+  job.threads = 2;
+  job.accuracy.photons = 1'000'000;
+  auto shared = RunThreadJob(job);
+  ASSERT_TRUE(shared.ok()) << shared.status().ToString();
+  job.spectral = SpectralMode::kIndependent;
+  auto indep = RunThreadJob(job);
+  ASSERT_TRUE(indep.ok()) << indep.status().ToString();
+  EXPECT_EQ(indep->photons_launched, 3 * shared->photons_launched);
+
+  ExpectAgreement(Compare(shared->volume, shared->volume_se, indep->volume, indep->volume_se, 0.2),
+                  "shared vs independent table");
+  for (size_t i = 0; i < shared->fractions.size(); ++i) {
+    const FractionRow &a = shared->fractions[i], &b = indep->fractions[i];
+    EXPECT_LT(std::abs(a.reflected - b.reflected), 4 * std::hypot(a.reflected_se, b.reflected_se))
+        << a.alpha_lo_deg << " " << a.wavelength_nm;
+    EXPECT_LT(std::abs(a.transmitted - b.transmitted), 4 * std::hypot(a.transmitted_se, b.transmitted_se))
+        << a.alpha_lo_deg << " " << a.wavelength_nm;
+  }
+}
+
+}  // namespace
+}  // namespace weft::thread
