@@ -133,6 +133,16 @@ TEST(ExrBrdf, LayoutReadableWithPlainOpenExr) {
   EXPECT_EQ(err[y * width + x], a.stderr_at(ti, pi, to, po, 2));
 }
 
+// h without attribute `name`. (OpenEXR 3.1's Header::erase leaks the attribute, so the header is
+// rebuilt instead.)
+void Erase(Imf::Header& h, const char* name) {
+  Imf::Header out(h.displayWindow(), h.dataWindow());
+  for (auto it = h.begin(); it != h.end(); ++it) {
+    if (std::string(it.name()) != name) out.insert(it.name(), it.attribute());
+  }
+  h = out;
+}
+
 // Copies a Weft EXR, letting `edit` change the header, to make broken files.
 void Rewrite(const std::string& src, const std::string& dst, const std::function<void(Imf::Header&)>& edit) {
   Imf::InputFile in(src.c_str());
@@ -183,7 +193,7 @@ TEST_F(ExrBrdfBadFiles, NotAnExr) {
 }
 
 TEST_F(ExrBrdfBadFiles, ExrThatIsNotOurs) {
-  const Status s = ReadEdited([](Imf::Header& h) { h.erase("weft.format"); });
+  const Status s = ReadEdited([](Imf::Header& h) { Erase(h, "weft.format"); });
   EXPECT_EQ(s.code(), StatusCode::kInvalidArgument) << s.ToString();
   EXPECT_NE(s.message().find("not a Weft BRDF file"), std::string::npos) << s.ToString();
   const Status s2 = ReadEdited([](Imf::Header& h) { h.insert("weft.format", Imf::StringAttribute("other")); });
@@ -195,7 +205,7 @@ TEST_F(ExrBrdfBadFiles, MissingOrBrokenAttributes) {
                            "weft.wavelengths_nm", "weft.job_spec", "weft.model_version", "weft.photons_total",
                            "weft.photons_per_incident_bin", "weft.error_estimates", "weft.value_channels",
                            "weft.error_channels", "weft.value_units", "weft.format_version"}) {
-    const Status s = ReadEdited([name](Imf::Header& h) { h.erase(name); });
+    const Status s = ReadEdited([name](Imf::Header& h) { Erase(h, name); });
     EXPECT_EQ(s.code(), StatusCode::kDataLoss) << name << ": " << s.ToString();
     EXPECT_NE(s.message().find(name), std::string::npos) << s.ToString();
   }
@@ -213,7 +223,7 @@ TEST_F(ExrBrdfBadFiles, MissingOrBrokenAttributes) {
   EXPECT_EQ(set("weft.value_channels", "[\"f.400nm\", \"f.450_25nm\", \"f.552_5nm\", \"f.600nm\", \"f.711nm\"]").code(),
             StatusCode::kDataLoss);
   // A wrong attribute type.
-  const Status t = ReadEdited([](Imf::Header& h) { h.erase("weft.convention");
+  const Status t = ReadEdited([](Imf::Header& h) { Erase(h, "weft.convention");
     h.insert("weft.convention", Imf::IntAttribute(3)); });
   EXPECT_EQ(t.code(), StatusCode::kDataLoss);
   EXPECT_NE(t.message().find("must be a string"), std::string::npos) << t.ToString();
