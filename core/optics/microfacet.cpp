@@ -16,6 +16,18 @@ constexpr double kSlopeLimit = 26.0;
 // Smallest probability handed to the inverse CDFs (u == 0 would map to an infinite slope).
 constexpr double kMinProbability = 1e-300;
 
+// x with Q(x) = p for the standard normal upper tail Q, 0 < p <= 0.5: the rational approximation
+// of Abramowitz & Stegun (1964), eq. 26.2.23, |error| < 4.5e-4. Only a starting point for the
+// iterations below, which make the results exact to round-off.
+double NormalUpperQuantileApprox(double p) {
+  const double t = std::sqrt(-2.0 * std::log(p));
+  return t - (2.515517 + t * (0.802853 + t * 0.010328)) /
+                 (1.0 + t * (1.432788 + t * (0.189269 + t * 0.001308)));
+}
+
+// Approximate erfcinv(z) for z in (0, 1]: erfc(y) = 2 Q(y sqrt 2), so y = Q^-1(z / 2) / sqrt 2.
+double ErfcInvApprox(double z) { return NormalUpperQuantileApprox(0.5 * z) * 0.70710678118654752; }
+
 bool AlphaValid(double a) {
   return std::isfinite(a) && a >= MicrofacetDistribution::kMinAlpha &&
          a <= MicrofacetDistribution::kMaxAlpha;
@@ -39,16 +51,13 @@ double ErfcInv(double z) {
   if (!(z < 2)) return -INFINITY;
   if (z > 1.0) return -ErfcInv(2.0 - z);
   if (z == 1.0) return 0.0;
-  // Newton on g(x) = ln erfc(x) - ln z. g is concave and decreasing (erfc is log-concave), and
-  // x0 = sqrt(-ln z) lies right of the root (erfc(x) <= exp(-x^2) for x >= 0), so the iterates
-  // decrease monotonically to the root and never leave [root, x0].
-  const double log_z = std::log(z);
-  double x = std::sqrt(-log_z);
-  for (int i = 0; i < 60; ++i) {
-    const double e = std::erfc(x);
-    const double g = std::log(e) - log_z;
-    const double dg = -2.0 * kInvSqrtPi * std::exp(-x * x) / e;
-    const double step = g / dg;
+  // Halley's iteration on f(x) = erfc(x) - z from the A&S starting point: with
+  // f' = -2/sqrt(pi) exp(-x^2) and f'' = -2 x f', the step is r / (1 + x r), r = f / f'.
+  // Convergence is cubic; from a start within 4.5e-4 two or three steps reach round-off.
+  double x = ErfcInvApprox(z);
+  for (int i = 0; i < 8; ++i) {
+    const double r = (std::erfc(x) - z) / (-2.0 * kInvSqrtPi * std::exp(-x * x));
+    const double step = r / (1.0 + x * r);
     x -= step;
     if (std::fabs(step) <= 1e-15 * (1.0 + x)) break;
   }
@@ -71,20 +80,42 @@ Point2 SampleBeckmannVisibleSlopes(double cos_theta, Point2 u) {
   if (target <= cdf(lo)) {
     x = lo;
   } else {
-    // Safeguarded Newton: keep a bracket [lo, hi] with C(lo) < target <= C(hi); fall back to
-    // bisection when a Newton step leaves it (the density vanishes at both ends).
-    x = Clamp(0.0, lo, hi);
+    // Solve h(x) = ln C(x) - ln target = 0. The density is log-concave (ln of a positive linear
+    // function minus x^2), hence so is its CDF (Prekopa): h is concave and increasing, smooth
+    // and close to quadratic in the tails, where Halley's iteration converges fast.
+    // The start is the quantile of the Gaussian exp(-x^2) (the exact answer at normal
+    // incidence, up to the approximation's 3e-4); a bracket [lo, hi] with bisection guards the
+    // steps where the density vanishes (x -> cot t) or underflows.
+    const double log_target = std::log(target);
+    const double ux = std::fmax(u.x, kMinProbability);
+    x = Clamp(ux < 0.5 ? -ErfcInvApprox(2.0 * ux) : ErfcInvApprox(2.0 * (1.0 - ux)), lo, hi);
     if (x == hi) x = 0.5 * (lo + hi);
-    for (int i = 0; i < 200; ++i) {
-      const double f = cdf(x) - target;
-      if (f < 0) lo = x; else hi = x;
-      const double df = (cos_theta - x * sin_theta) * std::exp(-x * x);
-      double next = df > 0 ? x - f / df : 0.5 * (lo + hi);
-      if (!(next > lo && next < hi)) next = 0.5 * (lo + hi);
-      const bool converged = std::fabs(next - x) <= 1e-14 * (1.0 + std::fabs(x)) ||
-                             hi - lo <= 1e-14 * (1.0 + std::fabs(x));
-      x = next;
-      if (converged) break;
+    for (int i = 0; i < 100; ++i) {
+      const double c = cdf(x);
+      const double h = std::log(c) - log_target;
+      if (h == 0) break;
+      if (h < 0) lo = x; else hi = x;
+      // Halley's step with h' = p / C and h'' = p' / C - h'^2, p the density.
+      const double g = std::exp(-x * x);
+      const double density = (cos_theta - x * sin_theta) * g;
+      const double d1 = density / c;
+      const double d2 = (-sin_theta - 2.0 * x * (cos_theta - x * sin_theta)) * g / c - d1 * d1;
+      const double denom = d1 - 0.5 * h * d2 / d1;
+      const double tol = 1e-14 * (1.0 + std::fabs(x));
+      if (density > 0 && denom > 0) {
+        const double next = x - h / denom;
+        // A step below the tolerance has converged, even if round-off puts it on the bracket.
+        if (std::fabs(next - x) <= tol) {
+          x = next;
+          break;
+        }
+        if (next > lo && next < hi) {
+          x = next;
+          continue;
+        }
+      }
+      x = 0.5 * (lo + hi);
+      if (hi - lo <= tol) break;
     }
   }
   return {x, SampleHalfVarianceGaussian(u.y)};

@@ -24,8 +24,9 @@
 // Sampling of D_w: GGX by Heitz (2018), "Sampling the GGX distribution of visible normals";
 // Beckmann by the slope-space method of Heitz & d'Eon (2014): the visible slopes of the
 // stretched configuration are sampled exactly, the x slope by inverting its CDF
-// (cos t sqrt(pi)/2 erfc(-x) + sin t exp(-x^2)/2) with a bracketed Newton iteration, the y slope
-// as a Gaussian through an inverse erfc. Both are exact (no fitted approximations).
+// (cos t sqrt(pi)/2 erfc(-x) + sin t exp(-x^2)/2) with a bracketed Halley iteration, the y slope
+// as a Gaussian through an inverse erfc. Both are exact to round-off (approximations serve only
+// as starting points).
 //
 // Thread safety: immutable value type; share freely.
 #pragma once
