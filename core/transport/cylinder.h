@@ -66,6 +66,7 @@ class CylinderGeometry {
     h.surface = 0;
     return h;
   }
+  bool Contains(const Vec3& q) const { return q.x * q.x + q.y * q.y <= r_ * r_; }
   Vec3 Snap(const Vec3& p, const BoundaryHit&) const {
     const double s = r_ / std::hypot(p.x, p.y);
     return {p.x * s, p.y * s, p.z};

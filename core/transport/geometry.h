@@ -11,6 +11,12 @@
 //       t = 0. t = +inf if the ray never meets the boundary.
 //   Vec3 Snap(const Vec3& p, const BoundaryHit& hit) const;
 //       Re-projects a computed hit point p = p0 + t d exactly onto the surface of `hit`.
+//   bool Contains(const Vec3& q) const;
+//       q in the closed medium. The media are convex, so a free path from a point inside stays
+//       inside iff its end point does: the tracer tests the end point (no division, no root)
+//       and solves for the wall only when the path leaves. At the wall the two tests agree to
+//       rounding; an interaction placed an ulp outside is harmless (Exit from there still goes
+//       by the direction).
 //
 // BoundaryHit::n is the unit outward normal at the hit (Dot(d, n) >= 0 up to rounding for an
 // exit), n_outside the index across that surface, surface an id (slab: 0 top, 1 bottom;
@@ -39,6 +45,7 @@ concept TransportGeometry = requires(const G& g, const Vec3& v, const BoundaryHi
   { g.n_inside() } -> std::convertible_to<double>;
   { g.Exit(v, v) } -> std::same_as<BoundaryHit>;
   { g.Snap(v, h) } -> std::same_as<Vec3>;
+  { g.Contains(v) } -> std::same_as<bool>;
 };
 
 }  // namespace weft

@@ -30,21 +30,19 @@ class SlabGeometry {
   double n_below() const { return n_below_; }
 
   BoundaryHit Exit(const Vec3& p, const Vec3& d) const {
+    // Which face is decided by the sign of d.z alone; written with selects, not branches (the
+    // sign is a coin flip for the branch predictor). d.z == 0 gives t = inf (or NaN -> inf).
     BoundaryHit h;
-    if (d.z > 0) {
-      h.t = MaxZero(-p.z / d.z);
-      h.n = {0, 0, 1};
-      h.n_outside = n_above_;
-      h.surface = kTop;
-    } else if (d.z < 0) {
-      // -inf / negative = +inf for the semi-infinite slab.
-      h.t = MaxZero((-thickness_ - p.z) / d.z);
-      h.n = {0, 0, -1};
-      h.n_outside = n_below_;
-      h.surface = kBottom;
-    }
-    return h;  // d.z == 0: parallel to the faces, t = inf
+    const bool up = d.z > 0;
+    const double plane = up ? 0.0 : -thickness_;  // -inf for the semi-infinite slab
+    const double t = (plane - p.z) / d.z;
+    h.t = d.z != 0 ? MaxZero(t) : std::numeric_limits<double>::infinity();
+    h.n = {0, 0, up ? 1.0 : -1.0};
+    h.n_outside = up ? n_above_ : n_below_;
+    h.surface = up ? kTop : kBottom;
+    return h;
   }
+  bool Contains(const Vec3& q) const { return q.z <= 0.0 && q.z >= -thickness_; }
   Vec3 Snap(const Vec3& p, const BoundaryHit& hit) const {
     return {p.x, p.y, hit.surface == kTop ? 0.0 : -thickness_};
   }

@@ -68,6 +68,8 @@ void RunSlabBatch(const SlabSpec& spec, uint64_t count, Rng& rng, SlabTally* tal
   const HenyeyGreensteinPhase hg(spec.g);
   const TransportMedium medium{spec.mus, spec.mua, &hg};
   const Vec3 up{0, 0, 1};
+  const Tracer<SlabGeometry, InlineHgPhase> tracer(slab, medium, InlineHgPhase{spec.g},
+                                                   spec.transport);
   const bool collimated = spec.incidence == Incidence::kCollimated;
   // Collimated light enters every photon the same way: compute the weighted split once (a
   // deterministic function of the direction); the analog coin flip is still drawn per photon.
@@ -100,7 +102,7 @@ void RunSlabBatch(const SlabSpec& spec, uint64_t count, Rng& rng, SlabTally* tal
     tally->r_specular.Add(entry.reflected);
     SlabSink sink;
     if (entry.entered) {
-      TracePhoton(slab, medium, spec.transport, &ph, rng, sink, &tally->counters);
+      tracer.Trace(&ph, rng, sink, &tally->counters);
     } else {
       tally->counters.CountEnd(0);
     }

@@ -3,12 +3,14 @@
 // dielectric surface. The same code runs for every geometry; only Exit/Snap differ.
 //
 // One step of TracePhoton:
-//  1. free path s = Exp(1) / sigma_t (ziggurat, exponential.h); the boundary distance t from
-//     geometry.Exit. A fresh s after every boundary reflection is exact (memorylessness).
-//  2. s >= t: move to the wall (re-projected), Fresnel for unpolarised light with
+//  1. free path s = Exp(1) / sigma_t (ziggurat, exponential.h). The media are convex, so the
+//     path stays inside iff its end point does (geometry.Contains): then step 3. Otherwise the
+//     wall distance from geometry.Exit, decided by the direction. A fresh s after every boundary
+//     reflection is exact (memorylessness).
+//  2. the path leaves: move to the wall (re-projected), Fresnel for unpolarised light with
 //     eta = n_outside / n_inside: reflect with probability R (R = 1 under total internal
 //     reflection) and continue, or refract out: sink.OnExit, Fate::kExited.
-//  3. s < t: an interaction (counted as an event). Analog: absorbed with P = sigma_a / sigma_t
+//  3. the path ends inside: an interaction (counted as an event). Analog: absorbed with P = sigma_a / sigma_t
 //     (sink.OnAbsorb(w), Fate::kAbsorbed). Weighted: sink.OnAbsorb(w (1 - albedo)), w *= albedo,
 //     then Russian roulette below the threshold (sink.OnRoulette(delta) with delta = -w for a
 //     kill, (boost - 1) w for a survivor: E[delta] = 0).
@@ -92,103 +94,161 @@ inline EntryResult EnterThroughSurface(Photon* ph, const Vec3& n, double n_outsi
   return r;
 }
 
-// Traces *ph inside the medium until it ends; returns why. See the file comment.
+// Phase samplers for TracePhotonWith: callables u -> cos theta.
+// VirtualPhase calls the medium's PhaseFunction (any kind, Mie tables included).
+struct VirtualPhase {
+  const PhaseFunction* phase;
+  double operator()(double u) const { return phase->SampleCosTheta(u); }
+};
+// InlineHgPhase: Henyey-Greenstein inlined into the loop; the same algebra as
+// HenyeyGreensteinPhase::SampleCosTheta (core/medium/phase.cpp), so the same bits
+// (tests/transport/tracer_test.cpp checks it).
+struct InlineHgPhase {
+  double g;
+  double operator()(double u) const {
+    const double t = 1.0 - g + 2.0 * g * u;
+    const double num = 2.0 * (1.0 + g * g) * u * (1.0 - g + g * u) - (1.0 - g) * (1.0 - g);
+    return Clamp(num / (t * t), -1.0, 1.0);
+  }
+};
+
+// A tracer bound to one geometry, medium, phase sampler and options, with the per-medium
+// constants (1 / sigma_t, albedo, ...) computed once: construct it once per batch and call Trace
+// per photon. Holds a reference to the geometry (which must outlive it) and copies of the small
+// phase sampler and the options; the medium's phase function must outlive it too.
+// Thread safety: Trace is const and touches only its arguments; one Tracer may serve all workers.
+template <TransportGeometry G, typename PhaseSampler>
+class Tracer {
+ public:
+  Tracer(const G& geometry, const TransportMedium& medium, const PhaseSampler& phase,
+         const TransportOptions& opt)
+      : geometry_(geometry),
+        phase_(phase),
+        opt_(opt),
+        exp_tables_(ExponentialTables()),
+        sigma_t_(medium.sigma_t()),
+        inv_sigma_t_(sigma_t_ > 0 ? 1.0 / sigma_t_ : 0.0),
+        albedo_(medium.albedo()),
+        survive_p_(1.0 / opt.roulette_boost),
+        n_in_(geometry.n_inside()),
+        analog_(opt.mode == TransportMode::kAnalog) {}
+
+  // Traces *ph inside the medium until it ends; returns why. See the file comment.
+  template <typename Sink>
+  Fate Trace(Photon* ph, Rng& rng, Sink& sink, TransportCounters* counters) const {
+    uint64_t events = 0, scatterings = 0, hits = 0, reflections = 0;
+    auto finish = [&](Fate fate) {
+      counters->events += events;
+      counters->scatterings += scatterings;
+      counters->boundary_hits += hits;
+      counters->internal_reflections += reflections;
+      counters->CountEnd(ph->n_scatter);
+      return fate;
+    };
+    for (int64_t step = 0;; ++step) {
+      if (step >= opt_.max_steps) {
+        ++counters->step_cap_hits;
+        sink.OnDiscard(*ph, Fate::kStepCap);
+        return finish(Fate::kStepCap);
+      }
+      if (sigma_t_ > 0) {
+        const double s = SampleExponential(rng, exp_tables_) * inv_sigma_t_;
+        const Vec3 q = ph->p + ph->d * s;
+        if (geometry_.Contains(q)) {
+          // Interaction at q (the path stays inside: the medium is convex).
+          ph->p = q;
+          ++events;
+          if (analog_) {
+            if (rng.Uniform() >= albedo_) {
+              sink.OnAbsorb(*ph, ph->w);
+              return finish(Fate::kAbsorbed);
+            }
+          } else {
+            const double absorbed = ph->w * (1.0 - albedo_);
+            if (absorbed > 0) sink.OnAbsorb(*ph, absorbed);
+            ph->w -= absorbed;
+            if (ph->w < opt_.roulette_threshold) {
+              if (rng.Uniform() < survive_p_) {
+                sink.OnRoulette(*ph, ph->w * (opt_.roulette_boost - 1.0));
+                ph->w *= opt_.roulette_boost;
+                ++counters->roulette_survivals;
+              } else {
+                sink.OnRoulette(*ph, -ph->w);
+                ++counters->roulette_kills;
+                return finish(Fate::kRouletteKilled);
+              }
+            }
+          }
+          if (ph->n_scatter >= opt_.max_scatterings) {
+            ++counters->scatter_cap_stops;
+            sink.OnDiscard(*ph, Fate::kScatterCap);
+            return finish(Fate::kScatterCap);
+          }
+          const double mu = phase_(rng.Uniform());
+          const CosSin phi = SampleAzimuth(rng);
+          ph->d = RotateDirection(ph->d, mu, phi.c, phi.s);
+          ++ph->n_scatter;
+          ++scatterings;
+          continue;
+        }
+      }
+      const BoundaryHit hit = geometry_.Exit(ph->p, ph->d);
+      if (!std::isfinite(hit.t)) {
+        // No wall ahead and no interaction: only possible in a clear medium.
+        ++counters->lost;
+        sink.OnDiscard(*ph, Fate::kLost);
+        return finish(Fate::kLost);
+      }
+      // At the wall.
+      ph->p = geometry_.Snap(ph->p + ph->d * hit.t, hit);
+      ++hits;
+      const double cos_i = Dot(ph->d, hit.n);  // >= 0 up to rounding
+      if (hit.n_outside == n_in_ && cos_i > 0) {
+        // Matched index: no reflection, no bending (R = 0 exactly).
+        sink.OnExit(*ph, ph->d, hit);
+        return finish(Fate::kExited);
+      }
+      const double eta = hit.n_outside / n_in_;
+      Vec3 wo;
+      // Refract(-d, -n): incident side is the inside, whose normal is -n.
+      const bool can_refract = cos_i > 0 && Refract(-ph->d, -hit.n, eta, &wo);
+      if (can_refract) {
+        const double fr = FresnelDielectric(cos_i, eta);
+        if (!(rng.Uniform() < fr)) {
+          sink.OnExit(*ph, wo, hit);
+          return finish(Fate::kExited);
+        }
+      }
+      // Reflect back inside: remove twice the outward component (if rounding made it negative the
+      // photon already heads inwards and is left alone).
+      if (cos_i > 0) ph->d -= hit.n * (2.0 * cos_i);
+      ++reflections;
+    }
+  }
+
+ private:
+  const G& geometry_;
+  const PhaseSampler phase_;
+  const TransportOptions opt_;
+  const ziggurat_internal::Tables& exp_tables_;
+  double sigma_t_, inv_sigma_t_, albedo_, survive_p_, n_in_;
+  bool analog_;
+};
+
+// One photon with a given phase sampler (see Tracer; this builds one per call).
+template <TransportGeometry G, typename Sink, typename PhaseSampler>
+Fate TracePhotonWith(const G& geometry, const TransportMedium& medium, const PhaseSampler& phase,
+                     const TransportOptions& opt, Photon* ph, Rng& rng, Sink& sink,
+                     TransportCounters* counters) {
+  return Tracer<G, PhaseSampler>(geometry, medium, phase, opt).Trace(ph, rng, sink, counters);
+}
+
+// The general entry point: the medium's own phase function through its virtual interface.
 template <TransportGeometry G, typename Sink>
 Fate TracePhoton(const G& geometry, const TransportMedium& medium, const TransportOptions& opt,
                  Photon* ph, Rng& rng, Sink& sink, TransportCounters* counters) {
-  const double sigma_t = medium.sigma_t();
-  const double inv_sigma_t = sigma_t > 0 ? 1.0 / sigma_t : 0.0;
-  const double albedo = medium.albedo();
-  const bool analog = opt.mode == TransportMode::kAnalog;
-  const double survive_p = 1.0 / opt.roulette_boost;
-  const double n_in = geometry.n_inside();
-  const auto& exp_tables = ExponentialTables();
-  uint64_t events = 0, scatterings = 0, hits = 0, reflections = 0;
-  auto finish = [&](Fate fate) {
-    counters->events += events;
-    counters->scatterings += scatterings;
-    counters->boundary_hits += hits;
-    counters->internal_reflections += reflections;
-    counters->CountEnd(ph->n_scatter);
-    return fate;
-  };
-  for (int64_t step = 0;; ++step) {
-    if (step >= opt.max_steps) {
-      ++counters->step_cap_hits;
-      sink.OnDiscard(*ph, Fate::kStepCap);
-      return finish(Fate::kStepCap);
-    }
-    const BoundaryHit hit = geometry.Exit(ph->p, ph->d);
-    const double s = sigma_t > 0 ? SampleExponential(rng, exp_tables) * inv_sigma_t
-                                 : std::numeric_limits<double>::infinity();
-    if (s < hit.t) {
-      // Interaction.
-      ph->p += ph->d * s;
-      ++events;
-      if (analog) {
-        if (rng.Uniform() >= albedo) {
-          sink.OnAbsorb(*ph, ph->w);
-          return finish(Fate::kAbsorbed);
-        }
-      } else {
-        const double absorbed = ph->w * (1.0 - albedo);
-        if (absorbed > 0) sink.OnAbsorb(*ph, absorbed);
-        ph->w -= absorbed;
-        if (ph->w < opt.roulette_threshold) {
-          if (rng.Uniform() < survive_p) {
-            sink.OnRoulette(*ph, ph->w * (opt.roulette_boost - 1.0));
-            ph->w *= opt.roulette_boost;
-            ++counters->roulette_survivals;
-          } else {
-            sink.OnRoulette(*ph, -ph->w);
-            ++counters->roulette_kills;
-            return finish(Fate::kRouletteKilled);
-          }
-        }
-      }
-      if (ph->n_scatter >= opt.max_scatterings) {
-        ++counters->scatter_cap_stops;
-        sink.OnDiscard(*ph, Fate::kScatterCap);
-        return finish(Fate::kScatterCap);
-      }
-      const double mu = medium.phase->SampleCosTheta(rng.Uniform());
-      const CosSin phi = SampleAzimuth(rng);
-      ph->d = RotateDirection(ph->d, mu, phi.c, phi.s);
-      ++ph->n_scatter;
-      ++scatterings;
-      continue;
-    }
-    if (!std::isfinite(hit.t)) {
-      // No wall ahead and no interaction: only possible in a clear medium.
-      ++counters->lost;
-      sink.OnDiscard(*ph, Fate::kLost);
-      return finish(Fate::kLost);
-    }
-    // At the wall.
-    ph->p = geometry.Snap(ph->p + ph->d * hit.t, hit);
-    ++hits;
-    const double cos_i = Dot(ph->d, hit.n);  // >= 0 up to rounding
-    if (hit.n_outside == n_in && cos_i > 0) {
-      // Matched index: no reflection, no bending (R = 0 exactly).
-      sink.OnExit(*ph, ph->d, hit);
-      return finish(Fate::kExited);
-    }
-    const double eta = hit.n_outside / n_in;
-    Vec3 wo;
-    // Refract(-d, -n): incident side is the inside, whose normal is -n.
-    const bool can_refract = cos_i > 0 && Refract(-ph->d, -hit.n, eta, &wo);
-    if (can_refract) {
-      const double fr = FresnelDielectric(cos_i, eta);
-      if (!(rng.Uniform() < fr)) {
-        sink.OnExit(*ph, wo, hit);
-        return finish(Fate::kExited);
-      }
-    }
-    // Reflect back inside: remove twice the outward component (if rounding made it negative the
-    // photon already heads inwards and is left alone).
-    if (cos_i > 0) ph->d -= hit.n * (2.0 * cos_i);
-    ++reflections;
-  }
+  return TracePhotonWith(geometry, medium, VirtualPhase{medium.phase}, opt, ph, rng, sink,
+                         counters);
 }
 
 }  // namespace weft

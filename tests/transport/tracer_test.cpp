@@ -5,6 +5,7 @@
 
 #include <gtest/gtest.h>
 
+#include "core/medium/phase.h"
 #include "core/optics/fresnel.h"
 #include "core/transport/runner.h"
 #include "core/transport/slab.h"
@@ -216,6 +217,18 @@ TEST(Runner, CancelStopsBetweenBatches) {
                                [](uint64_t, uint64_t, Rng&, T* t) { ++t->n; });
   EXPECT_FALSE(r.ok());
   EXPECT_EQ(r.status().code(), StatusCode::kCancelled);
+}
+
+TEST(InlineHgPhase, GivesTheSameBitsAsTheMediumsSampler) {
+  for (double g : {-0.7, 0.0, 0.3, 0.75, 0.99}) {
+    const HenyeyGreensteinPhase hg(g);
+    const InlineHgPhase inline_hg{g};
+    Rng rng(51);
+    for (int i = 0; i < 100000; ++i) {
+      const double u = rng.Uniform();
+      ASSERT_EQ(inline_hg(u), hg.SampleCosTheta(u)) << "g " << g << " u " << u;
+    }
+  }
 }
 
 TEST(SlabSpec, BadInputNamesTheField) {

@@ -113,6 +113,7 @@ struct CheckedCylinder {
     return cyl.Exit(p, d);
   }
   Vec3 Snap(const Vec3& p, const BoundaryHit& h) const { return cyl.Snap(p, h); }
+  bool Contains(const Vec3& q) const { return cyl.Contains(q); }
 };
 
 struct ExitSink : NullSink {
