@@ -71,7 +71,8 @@ std::string PolydisperseResult::ToString() const {
   return "PolydisperseResult{cext_um2=" + Num(cext_um2) + ", csca_um2=" + Num(csca_um2) +
          ", cabs_um2=" + Num(cabs_um2) + ", cback_um2=" + Num(cback_um2) + ", g=" + Num(g) +
          ", level=" + std::to_string(level) + ", evaluations=" + std::to_string(evaluations) +
-         ", estimated_rel_error=" + Num(estimated_rel_error) + ", r=[" + Num(r_min_um) + ", " +
+         ", estimated_rel_error=" + Num(estimated_rel_error) +
+         ", estimated_phase_error=" + Num(estimated_phase_error) + ", r=[" + Num(r_min_um) + ", " +
          Num(r_max_um) + "] um}";
 }
 
@@ -99,6 +100,9 @@ StatusOr<PolydisperseResult> ComputeLogNormal(const LogNormal& dist, std::comple
   }
   if (!(options.rel_tolerance > 0 && options.rel_tolerance <= 0.1)) {
     return InvalidArgument("options.rel_tolerance", "must be in (0, 0.1], got " + Num(options.rel_tolerance));
+  }
+  if (!(options.phase_tolerance > 0 && options.phase_tolerance <= 0.1)) {
+    return InvalidArgument("options.phase_tolerance", "must be in (0, 0.1], got " + Num(options.phase_tolerance));
   }
   if (options.min_level < 0 || options.max_level > 20 || options.min_level > options.max_level) {
     return InvalidArgument("options.max_level", "need 0 <= min_level <= max_level <= 20");
@@ -181,15 +185,23 @@ StatusOr<PolydisperseResult> ComputeLogNormal(const LogNormal& dist, std::comple
     finish(total, span / intervals);
     out.level = level;
     if (have_prev) {
+      // Changes in units of each output's tolerance: <= 1 everywhere means converged.
       double change = 0;
       change = std::max(change, RelChange(out.cext_um2, prev.cext_um2, out.cext_um2));
       change = std::max(change, RelChange(out.csca_um2, prev.csca_um2, out.csca_um2));
       change = std::max(change, RelChange(out.cabs_um2, prev.cabs_um2, out.cext_um2));
-      change = std::max(change, RelChange(out.cback_um2, prev.cback_um2, out.cback_um2));
       change = std::max(change, RelChange(out.g, prev.g, 1.0));
-      for (size_t i = 0; i < n_mu; ++i) change = std::max(change, RelChange(out.phase[i], prev.phase[i], out.phase[i]));
+      double phase_change = RelChange(out.cback_um2, prev.cback_um2, out.cback_um2);
+      for (size_t i = 0; i < n_mu; ++i) {
+        phase_change = std::max(phase_change, RelChange(out.phase[i], prev.phase[i],
+                                                        std::max(out.phase[i], 1.0 / kFourPi)));
+      }
       out.estimated_rel_error = change;
-      if (level >= options.min_level && change <= options.rel_tolerance) return out;
+      out.estimated_phase_error = phase_change;
+      if (level >= options.min_level && change <= options.rel_tolerance &&
+          phase_change <= options.phase_tolerance) {
+        return out;
+      }
     }
     if (level == options.max_level) {
       return ResourceExhausted("lognormal quadrature did not converge to " + Num(options.rel_tolerance) +

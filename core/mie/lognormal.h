@@ -17,9 +17,19 @@
 // The range is clipped to 1e-6 <= x <= 2e4 (the Mie domain); clipping the top is accepted only
 // if the geometric-optics tail it drops (C ~ r^2, a Gaussian shifted by 2 s^2) is below 1e-3 of
 // the tolerance. The trapezoid rule converges geometrically for this smooth, rapidly decaying
-// integrand; levels double until every output (all <C>, g, each p(mu)) changes by less than
-// rel_tolerance between levels (after at least min_level). Not converging by max_level is an
-// error (RESOURCE_EXHAUSTED), never a silent answer.
+// integrand; levels double until the outputs change by less than their tolerance between two
+// levels (after at least min_level): <C_ext>, <C_sca>, <C_abs> (relative to <C_ext>) and g by
+// rel_tolerance; <C_back> and every p(mu) by phase_tolerance, relative to max(p(mu), 1/(4 pi))
+// (resp. to <C_back>). Not converging by max_level is an error (RESOURCE_EXHAUSTED), never a
+// silent answer.
+//
+// Known limit: for non-absorbing spheres (k = 0) with x above ~20 the integrand carries
+// morphology-dependent resonances far narrower than any affordable grid (widths down to 1e-10
+// in x). They hold almost no area, but a node that lands on one adds a spike, so there the
+// trapezoid error decreases only like O(h), erratically, and the doubling estimate can be
+// optimistic by a factor of a few; backscatter (p(-1), <C_back>) is the most affected, hence its
+// looser default tolerance. Any absorption (k >~ 1e-4 at x ~ 100) widens the resonances and
+// restores geometric convergence. See docs/mie.md.
 //
 // Units: radii in um, wavelength in nm (vacuum), cross-sections in um^2.
 // Thread safety: pure functions.
@@ -42,9 +52,10 @@ struct LogNormal {
 };
 
 struct PolydisperseOptions {
-  double rel_tolerance = 1e-6;  // in (0, 0.1]
+  double rel_tolerance = 1e-5;    // cross-sections and g, in (0, 0.1]
+  double phase_tolerance = 1e-3;  // p(mu) and <C_back>, in (0, 0.1]
   int min_level = 3;            // 8 * 2^level intervals
-  int max_level = 14;
+  int max_level = 14;           // 131072 intervals at most
   double tail_sigmas = 8;       // K above, in [4, 12]
 };
 
@@ -55,7 +66,8 @@ struct PolydisperseResult {
   std::vector<double> phase;  // one per requested mu
   int level = 0;              // final doubling level
   int evaluations = 0;        // Mie evaluations
-  double estimated_rel_error = 0;  // largest relative change at the last doubling
+  double estimated_rel_error = 0;    // largest relative change of <C>, g at the last doubling
+  double estimated_phase_error = 0;  // same for p(mu) (scaled as above) and <C_back>
   double r_min_um = 0, r_max_um = 0;  // the integration range in r
   std::string ToString() const;
 };
