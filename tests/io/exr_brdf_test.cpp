@@ -241,6 +241,26 @@ TEST_F(ExrBrdfBadFiles, TruncatedFile) {
   EXPECT_EQ(s.code(), StatusCode::kDataLoss) << s.ToString();
 }
 
+// A 5-degree thread grid: 2592 incident bins, so the per-bin photon list is a ~30 kB attribute.
+TEST(ExrBrdf, FiveDegreeGridRoundTrip) {
+  BrdfMetadata m;
+  m.wavelengths_nm = {550};
+  m.convention = kThreadConvention;
+  const BrdfGrid g = BrdfGrid::ThreadGrid(18, 72);
+  for (size_t i = 0; i < g.incident_bins(); ++i) m.photons_per_incident_bin.push_back(123456789012ull + i);
+  m.job_spec_json = std::string(100000, 'x');  // a long job spec
+  auto t = TabulatedBrdf::Create(g, m);
+  ASSERT_TRUE(t.ok());
+  Rng rng(5);
+  for (float& v : t->mutable_values()) v = static_cast<float>(rng.Uniform());
+  const std::string p = TmpPath("five_degree.exr");
+  ASSERT_TRUE(WriteBrdfExr(*t, p).ok());
+  auto r = ReadBrdfExr(p);
+  ASSERT_TRUE(r.ok()) << r.status().ToString();
+  EXPECT_TRUE(r->metadata() == t->metadata());
+  EXPECT_EQ(std::memcmp(r->values().data(), t->values().data(), t->size() * sizeof(float)), 0);
+}
+
 TEST(ExrBrdf, WriteRejectsInvalidTable) {
   TabulatedBrdf t = AwkwardTable();
   t.mutable_values()[10] = NAN;

@@ -216,6 +216,37 @@ TEST(PngPlot, LogLogAndPolar) {
   ASSERT_TRUE(WriteFigurePng(h, OutPath("polar_half.png")).ok());
 }
 
+TEST(PngPlot, DegenerateDataStillDraws) {
+  // Empty, all-NaN, single-point, constant and huge-valued series; a log axis with non-positive
+  // values; a polar panel with no data. None may crash or hang, and each panel gets its frame.
+  Figure f;
+  f.width = 900, f.height = 600;
+  f.rows = 2, f.cols = 3;
+  auto panel = [](std::vector<double> x, std::vector<double> y, bool log = false) {
+    Panel p;
+    Series s;
+    s.label = "s";
+    s.x = std::move(x), s.y = std::move(y);
+    s.marker = Marker::kSquare;
+    p.series = {s};
+    p.y.log = log;
+    return p;
+  };
+  f.panels = {panel({}, {}), panel({NAN, NAN}, {NAN, 1}), panel({3}, {7}), panel({0, 1, 2}, {5, 5, 5}),
+              panel({0, 1e300, -1e300}, {1e300, -1e300, 0}), panel({1, 2, 3}, {-1, 0, 10}, true)};
+  auto im = RenderFigure(f);
+  ASSERT_TRUE(im.ok()) << im.status().ToString();
+  EXPECT_EQ(im->width, 900);
+  ASSERT_TRUE(WritePng(*im, OutPath("degenerate.png")).ok());
+  // Every panel cell has ink (at least its frame and tick labels).
+  for (int r = 0; r < 2; ++r)
+    for (int c = 0; c < 3; ++c) EXPECT_GT(CountNonWhite(*im, c * 300, r * 300, (c + 1) * 300, (r + 1) * 300), 500u);
+  Figure pf;
+  pf.panels.resize(1);
+  pf.panels[0].kind = Panel::Kind::kPolar;
+  EXPECT_TRUE(RenderFigure(pf).ok());
+}
+
 TEST(PngPlot, RejectsBadFigures) {
   Figure f = ValidationFigure();
   f.panels[1].series[0].y.pop_back();
