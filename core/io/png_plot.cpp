@@ -558,12 +558,22 @@ void DrawCartesian(Canvas* cv, Mask* m, const Panel& p, const Rect& cell, double
     double ylab_w = 0;
     for (const auto& l : yt.labels) ylab_w = std::max(ylab_w, Layout(l, s).width);
     const double left = cell.x0 + pad + (p.y.title.empty() ? 0 : lab_h + 3 * gap) + ylab_w + gap;
-    const int xtarget = std::clamp(int((cell.x1 - left) / (40 * s)), 2, 10);
-    ResolveRange(p.x, p, true, xtarget, &xs);
-    xt = MakeTicks(xs, xtarget, p.x.tick_step);
-    const double last_w = xt.labels.empty() ? 0 : Layout(xt.labels.back(), s).width;
-    const double right = cell.x1 - std::max(pad, 0.5 * last_w + 2);
-    xs.p0 = left, xs.p1 = right;
+    // X ticks: fewer until neighbouring labels keep a gap between them.
+    double right = cell.x1 - pad;
+    for (int xtarget = std::clamp(int((cell.x1 - left) / (40 * s)), 2, 10); xtarget >= 1; --xtarget) {
+      ResolveRange(p.x, p, true, xtarget, &xs);
+      xt = MakeTicks(xs, xtarget, p.x.tick_step);
+      const double last_w = xt.labels.empty() ? 0 : Layout(xt.labels.back(), s).width;
+      right = cell.x1 - std::max(pad, 0.5 * last_w + 2);
+      xs.p0 = left, xs.p1 = right;
+      bool fits = true;
+      for (size_t k = 0; k + 1 < xt.major.size(); ++k) {
+        const double room = xs.Map(xt.major[k + 1]) - xs.Map(xt.major[k]);
+        const double need = 0.5 * (Layout(xt.labels[k], s).width + Layout(xt.labels[k + 1], s).width) + 2 * gap;
+        fits = fits && room >= need;
+      }
+      if (fits || std::isfinite(p.x.tick_step)) break;
+    }
     area = {std::floor(left), std::floor(top), std::floor(right), std::floor(bottom)};
     pix.assign(p.series.size(), {});
     for (size_t i = 0; i < p.series.size(); ++i) {
