@@ -15,9 +15,10 @@ namespace {
 
 namespace fs = std::filesystem;
 
+// The same folder as png_plot_test.cpp (one binary), which removes it at exit.
 std::string FigPath(const std::string& name) {
   const char* d = std::getenv("WEFT_PLOT_DIR");
-  const fs::path dir = d ? fs::path(d) : fs::temp_directory_path() / ("weft_fig_test_" + std::to_string(::getpid()));
+  const fs::path dir = d ? fs::path(d) : fs::temp_directory_path() / ("weft_plot_test_" + std::to_string(::getpid()));
   fs::create_directories(dir);
   return (dir / name).string();
 }
