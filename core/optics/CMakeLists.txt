@@ -1,2 +1,2 @@
 weft_library(optics SOURCES sampling.cpp microfacet.cpp bsdf_sample.cpp cook_torrance.cpp
-             DEPS weft_base)
+             albedo_table.cpp DEPS weft_base)
