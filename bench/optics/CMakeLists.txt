@@ -1,0 +1,1 @@
+weft_bench(optics_bench SOURCES optics_bench.cpp LIBS weft_optics)
