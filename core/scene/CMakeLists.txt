@@ -1,0 +1,1 @@
+weft_library(scene SOURCES embree_handles.cpp tile_scene.cpp DEPS weft_weave embree)
