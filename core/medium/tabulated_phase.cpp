@@ -119,6 +119,15 @@ void TabulatedPhase::Finish() {
   for (double& c : cdf_) c /= acc;  // acc is 1 up to round-off; make the last entry exactly 1
   cdf_.back() = 1.0;
   g_ = 1.0 - one_minus_g / acc;
+  // Guide table with ~2 entries per interval.
+  const size_t k = 2 * (n - 1);
+  guide_.resize(k + 1);
+  size_t i = 0;
+  for (size_t j = 0; j <= k; ++j) {
+    const double u = static_cast<double>(j) / static_cast<double>(k);
+    while (i + 2 < n && cdf_[i + 1] <= u) ++i;
+    guide_[j] = static_cast<unsigned>(i);
+  }
 }
 
 double TabulatedPhase::Eval(double mu) const {
@@ -140,9 +149,13 @@ double TabulatedPhase::Cdf(double mu) const {
 }
 
 double TabulatedPhase::SampleCosTheta(double u) const {
-  // The interval with cdf_[i] <= u < cdf_[i + 1] (never one of zero mass).
-  size_t i = std::upper_bound(cdf_.begin(), cdf_.end(), u) - cdf_.begin();
-  i = std::min(std::max<size_t>(i, 1), cdf_.size() - 1) - 1;
+  // The interval with cdf_[i] <= u < cdf_[i + 1] (never one of zero mass), searched forward from
+  // the guide entry below u (guide_[j] is the interval holding j / K <= u).
+  u = Clamp(u, 0.0, 1.0);
+  const size_t k = guide_.size() - 1;
+  size_t i = guide_[std::min(static_cast<size_t>(u * static_cast<double>(k)), k)];
+  while (i > 0 && cdf_[i] > u) --i;  // only if rounding of u * K overshot
+  while (i + 2 < cdf_.size() && cdf_[i + 1] <= u) ++i;
   const double h = mus_[i + 1] - mus_[i];
   const double qa = kTwoPi * values_[i], qb = kTwoPi * values_[i + 1];
   const double a = std::max(0.0, u - cdf_[i]);

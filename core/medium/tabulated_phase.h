@@ -96,6 +96,9 @@ class TabulatedPhase final : public PhaseFunction {
   void Finish();  // normalise, build the CDF and g
   std::vector<double> mus_, values_;
   std::vector<double> cdf_;  // cdf_[i] = P(cos theta <= mus_[i]); cdf_.front() = 0, back() = 1
+  // guide_[k]: the interval holding u = k / (guide_.size() - 1), so that sampling starts next to
+  // its interval instead of bisecting the whole CDF (Chen & Asau 1974 guide table).
+  std::vector<unsigned> guide_;
   double g_ = 0;
 };
 

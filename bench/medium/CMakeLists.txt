@@ -1,0 +1,1 @@
+weft_bench(medium_bench SOURCES medium_bench.cpp LIBS weft_medium)

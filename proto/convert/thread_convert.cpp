@@ -1,0 +1,128 @@
+#include "proto/convert/thread_convert.h"
+
+#include <cmath>
+
+#include <google/protobuf/util/json_util.h>
+
+#include "core/base/math.h"
+#include "proto/convert/medium_convert.h"
+#include "proto/convert/spectral_convert.h"
+
+namespace weft::convert {
+namespace {
+
+std::string OneLine(std::string s) {
+  for (char& c : s)
+    if (c == '\n' || c == '\r') c = ' ';
+  return s;
+}
+
+}  // namespace
+
+StatusOr<weft::v1::JobSpec> ParseJobSpecJson(const std::string& json) {
+  weft::v1::JobSpec spec;
+  google::protobuf::util::JsonParseOptions opts;
+  opts.ignore_unknown_fields = false;
+  const auto st = google::protobuf::util::JsonStringToMessage(json, &spec, opts);
+  if (!st.ok()) return InvalidArgument("job", "not a valid JobSpec JSON: " + OneLine(std::string(st.message())));
+  return spec;
+}
+
+StatusOr<BrdfGrid> ThreadGridFromResolution(double res, const std::string& field) {
+  if (!(std::isfinite(res) && res >= 1 && res <= 90))
+    return InvalidArgument(field, "must be in [1, 90] degrees, got " + std::to_string(res));
+  const double n = 90.0 / res;
+  if (std::abs(n - std::round(n)) > 1e-9)
+    return InvalidArgument(field, "must divide 90 exactly, got " + std::to_string(res));
+  const int nt = static_cast<int>(std::round(n));
+  return BrdfGrid::ThreadGrid(nt, 4 * nt);
+}
+
+StatusOr<ConvertedThreadJob> ThreadJobFromProto(const weft::v1::JobSpec& spec) {
+  ConvertedThreadJob out;
+  thread::ThreadJob& job = out.job;
+  if (!spec.has_thread()) return InvalidArgument("thread", "required");
+  const auto& th = spec.thread();
+  job.model.radius_um = th.radius_um();
+  if (!(std::isfinite(th.radius_um()) && th.radius_um() > 0))
+    return InvalidArgument("thread.radius_um", "must be > 0, got " + std::to_string(th.radius_um()));
+
+  auto medium = MediumFromProto(th.medium(), "thread.medium");
+  if (!medium.ok()) return medium.status();
+  auto grid = SpectralGridFromProto(spec.spectral_grid(), "spectral_grid");
+  if (!grid.ok()) return grid.status();
+
+  // Bands: all, or the ones effects.band_wavelengths_nm names.
+  MediumComputeOptions mopt;
+  mopt.field = "thread.medium";
+  const auto& fx = spec.effects();
+  for (int i = 0; i < fx.band_wavelengths_nm_size(); ++i) {
+    const double wl = fx.band_wavelengths_nm(i);
+    size_t idx = grid->size();
+    for (size_t b = 0; b < grid->size(); ++b)
+      if (std::abs((*grid)[b] - wl) < 1e-9) idx = b;
+    if (idx == grid->size())
+      return InvalidArgument("effects.band_wavelengths_nm[" + std::to_string(i) + "]",
+                             "not a band of the spectral grid: " + std::to_string(wl));
+    mopt.bands.push_back(idx);
+  }
+  auto optics = ComputeMediumOptics(*medium, *grid, mopt);
+  if (!optics.ok()) return optics.status();
+  out.optics = std::move(optics).value();
+  job.model.n_host = medium->host_index;
+  for (const BandOptics& b : out.optics.bands) {
+    thread::ThreadBand tb;
+    tb.wavelength_nm = b.wavelength_nm;
+    tb.sigma_s = b.sigma_s;
+    tb.sigma_a = b.sigma_a;
+    tb.phase = b.phase;
+    job.model.bands.push_back(tb);
+  }
+
+  // Surface.
+  const auto& s = th.surface();
+  job.model.surface.roughness = s.has_roughness() ? s.roughness() : 0.3;
+  job.model.surface.model = s.distribution() == weft::v1::ThreadSurface::GGX ? MicrofacetModel::kGgx
+                                                                              : MicrofacetModel::kBeckmann;
+  job.model.surface.index = s.has_index() ? s.index() : medium->host_index;
+
+  // Grid and effects.
+  auto g = ThreadGridFromResolution(
+      spec.output_grid().has_resolution_deg() ? spec.output_grid().resolution_deg() : 10.0,
+      "output_grid.resolution_deg");
+  if (!g.ok()) return g.status();
+  job.grid = *g;
+  job.effects.surface = fx.has_surface() ? fx.surface() : true;
+  switch (fx.volume()) {
+    case weft::v1::ThreadEffects::NONE: job.effects.volume = thread::VolumeEffect::kNone; break;
+    case weft::v1::ThreadEffects::SINGLE: job.effects.volume = thread::VolumeEffect::kSingle; break;
+    default: job.effects.volume = thread::VolumeEffect::kMultiple; break;
+  }
+  for (int i = 0; i < fx.incident_directions_size(); ++i) {
+    const auto& d = fx.incident_directions(i);
+    if (!(d.theta_deg() >= 0 && d.theta_deg() <= 180) || !std::isfinite(d.phi_deg()))
+      return InvalidArgument("effects.incident_directions[" + std::to_string(i) + "].theta_deg",
+                             "must be in [0, 180] (and phi_deg finite)");
+    job.effects.incident_directions.push_back(
+        DirectionFromAngles(d.theta_deg() * kPi / 180, std::fmod(d.phi_deg(), 360.0) * kPi / 180));
+  }
+
+  // Accuracy, seed, estimator.
+  const auto& acc = spec.accuracy();
+  job.accuracy.photons = acc.has_photons() ? acc.photons() : 1'000'000;
+  if (job.accuracy.photons < 16) return InvalidArgument("accuracy.photons", "must be >= 16");
+  if (!(acc.target_error() >= 0 && acc.target_error() < 1))
+    return InvalidArgument("accuracy.target_error", "must be in [0, 1) (0: off)");
+  if (!(acc.time_budget_s() >= 0 && std::isfinite(acc.time_budget_s())))
+    return InvalidArgument("accuracy.time_budget_s", "must be >= 0 (0: off)");
+  job.accuracy.target_error = acc.target_error();
+  job.accuracy.time_budget_s = acc.time_budget_s();
+  job.seed = spec.has_seed() ? spec.seed() : 1;
+  job.estimator = spec.estimator() == weft::v1::JobSpec::VSF ? thread::Estimator::kVsf : thread::Estimator::kBeam;
+  job.spectral = spec.spectral_sampling() == weft::v1::JobSpec::INDEPENDENT ? thread::SpectralMode::kIndependent
+                                                                            : thread::SpectralMode::kShared;
+  WEFT_RETURN_IF_ERROR(job.Validate());
+  return out;
+}
+
+}  // namespace weft::convert
