@@ -69,6 +69,7 @@ int64_t TaskPool::CancelJob(const std::string& job_id) {
     stats_.dropped += static_cast<int64_t>(dropped.size());
     for (size_t i = 0; i < dropped.size(); ++i) ReleaseLocked(job_id);
   }
+  idle_cv_.notify_all();
   for (const auto& t : dropped) {
     if (t->on_drop) t->on_drop();
   }
@@ -135,6 +136,11 @@ void TaskPool::WorkerLoop() {
   }
   live_workers_ -= 1;
   idle_cv_.notify_all();
+}
+
+void TaskPool::WaitIdle() {
+  std::unique_lock<std::mutex> lock(mu_);
+  idle_cv_.wait(lock, [this] { return queue_.empty() && stats_.running == 0; });
 }
 
 TaskPoolStats TaskPool::Stats() const {

@@ -112,6 +112,10 @@ class TaskPool {
 
   Status Stop(std::chrono::steady_clock::time_point deadline);
 
+  // Blocks until no task is queued or running (tasks submitted meanwhile are waited for too).
+  // For drains and tests; must not be called from inside a task (it would wait for itself).
+  void WaitIdle();
+
   int workers() const { return static_cast<int>(threads_.size()); }
   TaskPoolStats Stats() const;
 
