@@ -9,6 +9,7 @@
 #include <benchmark/benchmark.h>
 
 #include <cmath>
+#include <ctime>
 
 #include "core/base/math.h"
 #include "core/base/rng.h"
@@ -117,13 +118,18 @@ void BM_Runner(benchmark::State& state) {
   spec.threads = static_cast<int>(state.range(0));
   spec.photons = 2'000'000;
   uint64_t events = 0;
+  // Process CPU time (all threads): on a shared, overloaded machine wall-clock scaling says
+  // little, but events per CPU second across threads shows the parallel overhead.
+  const std::clock_t cpu0 = std::clock();
   for (auto _ : state) {
     StatusOr<SlabResult> r = RunSlab(spec);
     events += r->tally.counters.events;
     ++spec.seed;
   }
+  const double cpu_s = double(std::clock() - cpu0) / CLOCKS_PER_SEC;
   state.counters["events_per_s"] = benchmark::Counter(static_cast<double>(events),
                                                       benchmark::Counter::kIsRate);
+  state.counters["events_per_cpu_s"] = static_cast<double>(events) / cpu_s;
 }
 BENCHMARK(BM_Runner)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(2.0);
 

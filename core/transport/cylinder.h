@@ -49,6 +49,13 @@ class CylinderGeometry {
     return {p.x * inv, p.y * inv, 0.0};
   }
 
+  // The local frame of the surface at (or radially through) p: n = outward normal (local z),
+  // s = +z, the thread tangent along the axis (local x), t = n x s, around the circumference
+  // (local y; right-handed). Directions in this frame are what the thread BRDF is tabulated in.
+  Frame SurfaceFrame(const Vec3& p) const {
+    return Frame::FromNormalTangent(Normal(p), Vec3{0, 0, 1});
+  }
+
   BoundaryHit Exit(const Vec3& p, const Vec3& d) const {
     BoundaryHit h;
     const double a = d.x * d.x + d.y * d.y;

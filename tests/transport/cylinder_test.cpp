@@ -159,6 +159,15 @@ TEST(Cylinder, OutsideRaysHitWhereTheGeometrySays) {
   EXPECT_GT(hits, 0);
 }
 
+TEST(Cylinder, SurfaceFrameIsNormalAxisAndCircumference) {
+  const CylinderGeometry cyl(3.0, 1.5, 1.0);
+  const Frame f = cyl.SurfaceFrame({0, 3, 7});
+  EXPECT_EQ(f.n, (Vec3{0, 1, 0}));  // outward normal
+  EXPECT_EQ(f.s, (Vec3{0, 0, 1}));  // along the axis
+  EXPECT_NEAR(Dot(Cross(f.s, f.t), f.n), 1.0, 1e-15);  // right-handed
+  EXPECT_NEAR(f.ToLocal(Vec3{1, 0, 0}).y, 1.0, 1e-15);  // t = n x s = (1, 0, 0) here
+}
+
 TEST(Slab, ExitIsDecidedByDirection) {
   const SlabGeometry slab(2.0, 1.4, 1.0, 1.5);
   // On the top surface heading down: the bottom, 2 / cos away.
