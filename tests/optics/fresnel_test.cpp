@@ -82,7 +82,7 @@ TEST(FresnelDielectric, StokesReciprocity) {
   Rng rng(11);
   for (double n : kIndices) {
     for (int k = 0; k < 200; ++k) {
-      const double ci = rng.Uniform();
+      const double ci = std::fmax(rng.Uniform(), 1e-9);
       const FresnelDielectricTerms out = FresnelDielectricFull(ci, n);
       ASSERT_FALSE(out.tir);
       const FresnelDielectricTerms in = FresnelDielectricFull(out.cos_theta_t, 1.0 / n);
