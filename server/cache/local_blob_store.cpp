@@ -87,7 +87,11 @@ LocalBlobStore::LocalBlobStore(std::string dir, LocalBlobStoreOptions options, s
   stats_.capacity_bytes = options_.capacity_bytes;
 }
 
-LocalBlobStore::~LocalBlobStore() = default;
+LocalBlobStore::~LocalBlobStore() {
+  std::lock_guard<std::mutex> lock(mu_);
+  Status s = FlushTouchesLocked();
+  if (!s.ok()) spdlog::warn("blob store: recency not saved on close: {}", s.ToString());
+}
 
 std::string LocalBlobStore::PathOf(const std::string& digest) const {
   return (fs::path(dir_) / "objects" / digest.substr(0, 2) / digest).string();
@@ -165,10 +169,26 @@ StatusOr<int64_t> LocalBlobStore::IndexedSizeLocked(const std::string& digest) {
 }
 
 Status LocalBlobStore::TouchLocked(const std::string& digest) {
-  StatusOr<Stmt> u = index_->Prepare("UPDATE blobs SET last_access = ? WHERE digest = ?");
+  pending_touches_[digest] = next_access_++;
+  constexpr size_t kMaxPendingTouches = 1024;
+  if (pending_touches_.size() >= kMaxPendingTouches) return FlushTouchesLocked();
+  return Status::Ok();
+}
+
+Status LocalBlobStore::FlushTouchesLocked() {
+  if (pending_touches_.empty()) return Status::Ok();
+  Transaction txn(*index_);
+  WEFT_RETURN_IF_ERROR(txn.Begin());
+  StatusOr<Stmt> u = index_->Prepare("UPDATE blobs SET last_access = MAX(last_access, ?) WHERE digest = ?");
   if (!u.ok()) return u.status();
-  u->Bind(1, next_access_++).BindText(2, digest);
-  return u->Run();
+  for (const auto& [digest, access] : pending_touches_) {
+    u->Reset();
+    u->Bind(1, access).BindText(2, digest);
+    WEFT_RETURN_IF_ERROR(u->Run());
+  }
+  WEFT_RETURN_IF_ERROR(txn.Commit());
+  pending_touches_.clear();
+  return Status::Ok();
 }
 
 Status LocalBlobStore::DropLocked(const std::string& digest) {
@@ -177,6 +197,7 @@ Status LocalBlobStore::DropLocked(const std::string& digest) {
   std::error_code ec;
   fs::remove(PathOf(digest), ec);
   if (ec) return Status(StatusCode::kUnavailable, "remove " + PathOf(digest) + ": " + ec.message());
+  pending_touches_.erase(digest);
   if (*size < 0) return Status::Ok();
   StatusOr<Stmt> d = index_->Prepare("DELETE FROM blobs WHERE digest = ?");
   if (!d.ok()) return d.status();
@@ -188,7 +209,8 @@ Status LocalBlobStore::DropLocked(const std::string& digest) {
 }
 
 Status LocalBlobStore::EvictLocked(const std::string& keep) {
-  if (options_.capacity_bytes == 0) return Status::Ok();
+  if (options_.capacity_bytes == 0 || stats_.bytes <= options_.capacity_bytes) return Status::Ok();
+  WEFT_RETURN_IF_ERROR(FlushTouchesLocked());  // decide on current recency
   while (stats_.bytes > options_.capacity_bytes) {
     StatusOr<Stmt> q = index_->Prepare(
         "SELECT digest FROM blobs WHERE digest != ? ORDER BY last_access, digest LIMIT 1");

@@ -8,8 +8,9 @@
 // Writing: bytes go to a file in tmp/, which is fsync'ed, renamed into objects/ and the directory
 // fsync'ed, then indexed. A crash leaves at worst a stray temp file (removed on Open) or an
 // unindexed object file (adopted on Open as least recently used). Open also drops index rows
-// whose file is gone. The index is advisory (recency and sizes), so it is not fsync'ed on every
-// access; losing its last updates in a power cut only perturbs the eviction order.
+// whose file is gone. The index is advisory (recency and sizes), so it is not fsync'ed, and the
+// recency of Gets is batched in memory; losing the last updates in a crash only perturbs the
+// eviction order. With options.fsync=false the blob files are not fsync'ed either (see below).
 //
 // Capacity: the sum of blob sizes (file payload bytes) is kept <= capacity_bytes. Not counted:
 // the index, directory entries, filesystem block rounding, and temp files of Puts in progress.
@@ -27,6 +28,7 @@
 
 #include <cstdint>
 #include <memory>
+#include <map>
 #include <mutex>
 #include <string>
 
@@ -63,6 +65,7 @@ class LocalBlobStore final : public BlobStore {
   LocalBlobStore(std::string dir, LocalBlobStoreOptions options, std::unique_ptr<SqliteDb> index);
   Status ReconcileLocked();
   Status TouchLocked(const std::string& digest);
+  Status FlushTouchesLocked();
   Status EvictLocked(const std::string& keep);
   // Removes file and row; adjusts totals. OK if already gone.
   Status DropLocked(const std::string& digest);
@@ -74,6 +77,9 @@ class LocalBlobStore final : public BlobStore {
   std::unique_ptr<SqliteDb> index_;  // guarded by mu_
   BlobStats stats_;                  // guarded by mu_
   int64_t next_access_ = 1;          // guarded by mu_; recency clock (larger = more recent)
+  // Recency updates not yet written to the index (written in one transaction before any eviction
+  // decision, every kMaxPendingTouches, and on destruction), so a Get costs no index write.
+  std::map<std::string, int64_t> pending_touches_;  // guarded by mu_
   int64_t next_temp_ = 0;            // guarded by mu_
 };
 
