@@ -45,7 +45,8 @@ void BM_CookTorranceEval(benchmark::State& state) {
   const CookTorranceLobe lobe(MicrofacetDistribution(ModelOf(state), 0.3, 0.3), 1.5);
   Rng rng(3);
   double sink = 0;
-  for (auto _ : state) sink += lobe.Eval(kWo, SampleUniformHemisphere({rng.Uniform(), rng.Uniform()}));
+  for (auto _ : state)
+    sink += lobe.Eval(kWo, SampleUniformHemisphere({rng.Uniform(), rng.Uniform()}));
   benchmark::DoNotOptimize(sink);
   state.SetItemsProcessed(state.iterations());
   state.SetLabel(MicrofacetModelName(ModelOf(state)));
@@ -76,11 +77,12 @@ void BM_LobeAlbedo(benchmark::State& state) {  // one rho(wo) at the default 96^
 BENCHMARK(BM_LobeAlbedo)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
 
 void BM_AlbedoTableLookup(benchmark::State& state) {
-  const AlbedoTable table(CookTorranceLobe(MicrofacetDistribution(MicrofacetModel::kGgx, 0.3, 0.3), 1.5),
-                          91, 10, 24);
+  const AlbedoTable table(
+      CookTorranceLobe(MicrofacetDistribution(MicrofacetModel::kGgx, 0.3, 0.3), 1.5), 91, 10, 24);
   Rng rng(5);
   double sink = 0;
-  for (auto _ : state) sink += table.Albedo(SampleUniformHemisphere({rng.Uniform(), rng.Uniform()}));
+  for (auto _ : state)
+    sink += table.Albedo(SampleUniformHemisphere({rng.Uniform(), rng.Uniform()}));
   benchmark::DoNotOptimize(sink);
   state.SetItemsProcessed(state.iterations());
 }

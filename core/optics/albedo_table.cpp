@@ -29,7 +29,8 @@ AlbedoTable::AlbedoTable(const CookTorranceLobe& lobe, int theta_nodes, int phi_
       // Node ip at cos^2 phi = 1 - ip / (n - 1): the projected roughness
       // alpha_phi^2 = cos^2 phi alpha_x^2 + sin^2 phi alpha_y^2 is linear in it.
       const double phi =
-          phi_nodes_ == 1 ? 0.0 : std::acos(std::sqrt(1.0 - static_cast<double>(ip) / (phi_nodes_ - 1)));
+          phi_nodes_ == 1 ? 0.0
+                          : std::acos(std::sqrt(1.0 - static_cast<double>(ip) / (phi_nodes_ - 1)));
       rho_[it * phi_nodes_ + ip] = lobe.Albedo(FromAngles(theta, phi), resolution);
     }
   }

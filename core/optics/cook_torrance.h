@@ -1,7 +1,7 @@
 // The Cook-Torrance reflection lobe of a rough dielectric surface (the surface part of the thread
 // BRDF, docs/optics.md):
 //
-//   f(wo, wi) = D(wh) F(wo . wh) G2(wo, wi) / (4 cos theta_o cos theta_i),  wh = (wo + wi)/|wo + wi|
+//   f(wo, wi) = D(wh) F(wo.wh) G2(wo, wi) / (4 cos theta_o cos theta_i),  wh = (wo+wi) / |wo+wi|
 //
 // Frame: local, z = outward macro-surface normal (pointing into the air around the fibre); x, y
 // the axes of the distribution's roughnesses. wo points towards the viewer, wi towards the light,

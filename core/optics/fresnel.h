@@ -13,15 +13,15 @@
 
 namespace weft {
 
-// Fresnel reflectance, the mean of the s and p reflectances. Returns 1 under total internal
-// reflection. Exact (no Schlick approximation); stable at normal and grazing incidence.
-// cos^2 theta_t = 1 - (1 - cos^2 theta_i) / eta^2, written as (cos^2 theta_i + (eta-1)(eta+1)) / eta^2
-// so that it does not cancel for eta near 1 (and is exactly cos^2 theta_i at eta = 1).
+// cos^2 theta_t = 1 - (1 - cos^2 theta_i) / eta^2, written as (cos^2 theta_i + (eta-1)(eta+1)) /
+// eta^2 so that it does not cancel for eta near 1 (and is exactly cos^2 theta_i at eta = 1).
 // <= 0 means total internal reflection.
 inline double CosThetaTransmittedSquared(double cos_theta_i, double eta) {
   return (cos_theta_i * cos_theta_i + (eta - 1.0) * (eta + 1.0)) / (eta * eta);
 }
 
+// Fresnel reflectance, the mean of the s and p reflectances. Returns 1 under total internal
+// reflection. Exact (no Schlick approximation); stable at normal and grazing incidence.
 inline double FresnelDielectric(double cos_theta_i, double eta) {
   cos_theta_i = Clamp(cos_theta_i, 0.0, 1.0);
   const double cos2_t = CosThetaTransmittedSquared(cos_theta_i, eta);
@@ -54,7 +54,8 @@ inline FresnelDielectricTerms FresnelDielectricFull(double cos_theta_i, double e
 // normal points to (relative index eta), cos_theta < 0 from the other side (relative index 1/eta).
 // eta = n_behind_normal / n_normal_side, e.g. n_fibre / n_air with the outward normal.
 inline double FresnelDielectricTwoSided(double cos_theta, double eta) {
-  return cos_theta >= 0 ? FresnelDielectric(cos_theta, eta) : FresnelDielectric(-cos_theta, 1.0 / eta);
+  return cos_theta >= 0 ? FresnelDielectric(cos_theta, eta)
+                        : FresnelDielectric(-cos_theta, 1.0 / eta);
 }
 
 // Refracts wi (pointing away from the surface, on the side n points to) through the interface

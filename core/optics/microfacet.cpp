@@ -94,7 +94,10 @@ Point2 SampleBeckmannVisibleSlopes(double cos_theta, Point2 u) {
       const double c = cdf(x);
       const double h = std::log(c) - log_target;
       if (h == 0) break;
-      if (h < 0) lo = x; else hi = x;
+      if (h < 0)
+        lo = x;
+      else
+        hi = x;
       // Halley's step with h' = p / C and h'' = p' / C - h'^2, p the density.
       const double g = std::exp(-x * x);
       const double density = (cos_theta - x * sin_theta) * g;

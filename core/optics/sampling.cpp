@@ -38,9 +38,7 @@ Point2 InvertUniformSphereSample(const Vec3& w) {
 
 Vec3 SampleUniformHemisphere(Point2 u) { return FromCosThetaPhi(u.x, kTwoPi * u.y); }
 
-Point2 InvertUniformHemisphereSample(const Vec3& w) {
-  return {w.z, AzimuthOf(w.x, w.y) / kTwoPi};
-}
+Point2 InvertUniformHemisphereSample(const Vec3& w) { return {w.z, AzimuthOf(w.x, w.y) / kTwoPi}; }
 
 Point2 SampleUniformDiskConcentric(Point2 u) {
   // Map to [-1, 1]^2, then send the square's concentric squares to the disk's concentric circles:

@@ -1,9 +1,9 @@
 // The albedo table against direct evaluation of the lobe's albedo.
 #include "core/optics/albedo_table.h"
 
-#include <cmath>
-
 #include <gtest/gtest.h>
+
+#include <cmath>
 
 #include "core/base/rng.h"
 #include "core/optics/sampling.h"

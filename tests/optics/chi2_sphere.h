@@ -26,8 +26,8 @@ struct SphereChi2Options {
 
 struct SphereChi2Outcome {
   Chi2Result chi2;
-  int64_t declined = 0;        // sampler returned no direction
-  double pdf_integral = 0;     // integral of the pdf over the sphere
+  int64_t declined = 0;     // sampler returned no direction
+  double pdf_integral = 0;  // integral of the pdf over the sphere
   std::string ToString() const;
 };
 

@@ -3,10 +3,10 @@
 // finiteness at roughness 1e-4 and 1, the sanitiser and the world-frame wrapper.
 #include "core/optics/cook_torrance.h"
 
+#include <gtest/gtest.h>
+
 #include <cmath>
 #include <vector>
-
-#include <gtest/gtest.h>
 
 #include "core/base/rng.h"
 #include "core/optics/fresnel.h"
@@ -25,8 +25,8 @@ Vec3 FromAngles(double theta_deg, double phi) {
 std::vector<CookTorranceLobe> Lobes(FresnelMode mode = FresnelMode::kDielectric) {
   std::vector<CookTorranceLobe> lobes;
   for (MicrofacetModel m : kModels) {
-    for (auto [ax, ay] : {std::pair{1e-4, 1e-4}, {0.05, 0.05}, {0.3, 0.3}, {1.0, 1.0},
-                          {0.1, 0.5}}) {
+    for (auto [ax, ay] :
+         {std::pair{1e-4, 1e-4}, {0.05, 0.05}, {0.3, 0.3}, {1.0, 1.0}, {0.1, 0.5}}) {
       lobes.emplace_back(MicrofacetDistribution(m, ax, ay), 1.5, mode);
     }
   }
@@ -39,8 +39,8 @@ TEST(CookTorrance, ReciprocalBitForBit) {
     for (int i = 0; i < 5000; ++i) {
       const Vec3 a = SampleUniformSphere({rng.Uniform(), rng.Uniform()});
       const Vec3 b = SampleUniformSphere({rng.Uniform(), rng.Uniform()});
-      ASSERT_EQ(lobe.Eval(a, b), lobe.Eval(b, a)) << lobe.ToString() << " a = " << a.ToString()
-                                                  << " b = " << b.ToString();
+      ASSERT_EQ(lobe.Eval(a, b), lobe.Eval(b, a))
+          << lobe.ToString() << " a = " << a.ToString() << " b = " << b.ToString();
     }
   }
 }
@@ -125,8 +125,8 @@ TEST(CookTorrance, AlbedoAtMostOneWithUnitFresnel) {
       EXPECT_LE(mc, 1.0 + 4 * se) << lobe.ToString() << " theta = " << theta;
       EXPECT_LE(quad, 1.0) << lobe.ToString() << " theta = " << theta;
       EXPECT_GT(quad, 0.0) << lobe.ToString() << " theta = " << theta;
-      EXPECT_NEAR(quad, mc, 4 * se + 1e-3) << lobe.ToString() << " theta = " << theta
-                                          << " (se = " << se << ")";
+      EXPECT_NEAR(quad, mc, 4 * se + 1e-3)
+          << lobe.ToString() << " theta = " << theta << " (se = " << se << ")";
     }
   }
 }
@@ -172,12 +172,15 @@ TEST(CookTorrance, RoughnessExtremesStayFinite) {
       const CookTorranceLobe lobe(MicrofacetDistribution(m, a, a), 1.5);
       std::vector<Vec3> dirs = {Vec3(0, 0, 1), Normalize(Vec3(1, 0, 1e-12)),
                                 Normalize(Vec3(1e-9, 0, 1)), Normalize(Vec3(-1, 1e-3, 1e-300))};
-      for (int i = 0; i < 500; ++i) dirs.push_back(SampleUniformSphere({rng.Uniform(), rng.Uniform()}));
+      for (int i = 0; i < 500; ++i)
+        dirs.push_back(SampleUniformSphere({rng.Uniform(), rng.Uniform()}));
       for (const Vec3& wo : dirs) {
         for (const Vec3& wi : {dirs[0], dirs[1], dirs[5], Vec3(-wo.x, -wo.y, wo.z)}) {
           const double f = lobe.Eval(wo, wi), p = lobe.Pdf(wo, wi);
-          ASSERT_TRUE(std::isfinite(f) && f >= 0) << lobe.ToString() << wo.ToString() << wi.ToString();
-          ASSERT_TRUE(std::isfinite(p) && p >= 0) << lobe.ToString() << wo.ToString() << wi.ToString();
+          ASSERT_TRUE(std::isfinite(f) && f >= 0)
+              << lobe.ToString() << wo.ToString() << wi.ToString();
+          ASSERT_TRUE(std::isfinite(p) && p >= 0)
+              << lobe.ToString() << wo.ToString() << wi.ToString();
         }
         const std::optional<BsdfSample> s = lobe.Sample(wo, {rng.Uniform(), rng.Uniform()});
         if (s) {

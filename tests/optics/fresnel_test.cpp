@@ -5,9 +5,9 @@
 // T = (n cos theta_t / cos theta_i) |t|^2.
 #include "core/optics/fresnel.h"
 
-#include <cmath>
-
 #include <gtest/gtest.h>
+
+#include <cmath>
 
 #include "core/base/rng.h"
 

@@ -8,10 +8,10 @@
 //    surfaces", EGSR, eq. (27): rational approximation of the Beckmann G1.
 #include "core/optics/microfacet.h"
 
+#include <gtest/gtest.h>
+
 #include <cmath>
 #include <functional>
-
-#include <gtest/gtest.h>
 
 #include "core/base/rng.h"
 
@@ -46,12 +46,16 @@ TEST(Microfacet, ProjectedAreaOfMicrofacetsIsOne) {
   // integral of D(wm) cos theta_m dwm = 1, from alpha = 1e-4 to 1, isotropic and anisotropic.
   // Quadrature error of the mapped midpoint rule: below 1e-6 (halving the grid changes < 1e-7).
   for (MicrofacetModel m : kModels) {
-    for (auto [ax, ay] : {std::pair{1e-4, 1e-4}, {0.01, 0.01}, {0.1, 0.1}, {0.5, 0.5},
-                          {1.0, 1.0}, {0.05, 0.5}, {1.0, 0.2}}) {
+    for (auto [ax, ay] : {std::pair{1e-4, 1e-4},
+                          {0.01, 0.01},
+                          {0.1, 0.1},
+                          {0.5, 0.5},
+                          {1.0, 1.0},
+                          {0.05, 0.5},
+                          {1.0, 0.2}}) {
       const MicrofacetDistribution d(m, ax, ay);
-      const double area =
-          IntegrateHemisphere([&](const Vec3& wm) { return d.D(wm) * wm.z; },
-                              std::min(ax, ay), 4000, 256);
+      const double area = IntegrateHemisphere([&](const Vec3& wm) { return d.D(wm) * wm.z; },
+                                              std::min(ax, ay), 4000, 256);
       EXPECT_NEAR(area, 1.0, 1e-6) << d.ToString();
     }
   }
@@ -146,7 +150,7 @@ TEST(Microfacet, LimitsAndSymmetries) {
     const MicrofacetDistribution d(m, 0.3, 0.3);
     EXPECT_EQ(d.Lambda(Vec3(0, 0, 1)), 0.0);
     EXPECT_EQ(d.G1(Vec3(0, 0, 1)), 1.0);
-    EXPECT_EQ(d.G1(Vec3(1, 0, 0)), 0.0);   // grazing: fully masked
+    EXPECT_EQ(d.G1(Vec3(1, 0, 0)), 0.0);  // grazing: fully masked
     EXPECT_EQ(d.D(Vec3(1, 0, 0)), 0.0);
     EXPECT_EQ(d.D(Vec3(0, 0, -1)), 0.0);
     EXPECT_EQ(d.VisibleD(Vec3(0, 0, -1), Vec3(0, 0, 1)), 0.0);

@@ -3,13 +3,13 @@
 // Each case draws 1e6 samples with its own fixed seed; cells are pooled to >= 5 expected counts.
 // The family of cases is tested at significance 0.01 overall, i.e. each case at the
 // Sidak-corrected level 1 - 0.99^(1/n) (pbrt-v4's bsdfs_test does the same).
+#include <gtest/gtest.h>
+
 #include <cmath>
 #include <cstdio>
 #include <optional>
 #include <string>
 #include <vector>
-
-#include <gtest/gtest.h>
 
 #include "core/base/rng.h"
 #include "core/optics/cook_torrance.h"
@@ -60,11 +60,10 @@ std::vector<Chi2Case> MakeCases() {
   // Cone half-angles on cell edges (2-degree cells) so that the pdf's jump is not inside a cell.
   for (double deg : {60.0, 10.0}) {
     const double cos_max = std::cos(deg * kPi / 180);
-    cases.push_back({"UniformCone" + Tag(deg),
-                     [cos_max](Point2 u) { return std::optional(SampleUniformCone(u, cos_max)); },
-                     [cos_max](const Vec3& w) {
-                       return w.z >= cos_max ? UniformConePdf(cos_max) : 0.0;
-                     }});
+    cases.push_back(
+        {"UniformCone" + Tag(deg),
+         [cos_max](Point2 u) { return std::optional(SampleUniformCone(u, cos_max)); },
+         [cos_max](const Vec3& w) { return w.z >= cos_max ? UniformConePdf(cos_max) : 0.0; }});
   }
 
   // Visible normals of wo.
@@ -73,11 +72,11 @@ std::vector<Chi2Case> MakeCases() {
     double ax, ay, theta_o, phi_o;
   };
   const Vndf vndf[] = {
-      {MicrofacetModel::kBeckmann, 0.1, 0.1, 30, 0},   {MicrofacetModel::kBeckmann, 0.3, 0.3, 0, 0},
-      {MicrofacetModel::kBeckmann, 0.5, 0.5, 70, 40},  {MicrofacetModel::kBeckmann, 1.0, 1.0, 85, 0},
-      {MicrofacetModel::kBeckmann, 0.1, 0.4, 60, 30},  {MicrofacetModel::kGgx, 0.1, 0.1, 30, 0},
-      {MicrofacetModel::kGgx, 0.3, 0.3, 0, 0},         {MicrofacetModel::kGgx, 0.5, 0.5, 70, 40},
-      {MicrofacetModel::kGgx, 1.0, 1.0, 85, 0},        {MicrofacetModel::kGgx, 0.1, 0.4, 60, 30},
+      {MicrofacetModel::kBeckmann, 0.1, 0.1, 30, 0},  {MicrofacetModel::kBeckmann, 0.3, 0.3, 0, 0},
+      {MicrofacetModel::kBeckmann, 0.5, 0.5, 70, 40}, {MicrofacetModel::kBeckmann, 1.0, 1.0, 85, 0},
+      {MicrofacetModel::kBeckmann, 0.1, 0.4, 60, 30}, {MicrofacetModel::kGgx, 0.1, 0.1, 30, 0},
+      {MicrofacetModel::kGgx, 0.3, 0.3, 0, 0},        {MicrofacetModel::kGgx, 0.5, 0.5, 70, 40},
+      {MicrofacetModel::kGgx, 1.0, 1.0, 85, 0},       {MicrofacetModel::kGgx, 0.1, 0.4, 60, 30},
   };
   for (const Vndf& c : vndf) {
     const MicrofacetDistribution d(c.model, c.ax, c.ay);
@@ -133,9 +132,8 @@ TEST_P(SamplerChi2, MatchesPdf) {
   const testing::SphereChi2Outcome r = testing::RunSphereChi2(c.sample, c.pdf, options);
   const double alpha = testing::SidakAlpha(0.01, FamilySize());
   std::printf("%s: %s\n", c.name.c_str(), r.ToString().c_str());
-  EXPECT_GT(r.chi2.p_value, alpha)
-      << c.name << ": the sample histogram does not follow the pdf (" << r.ToString()
-      << ", alpha = " << alpha << ")";
+  EXPECT_GT(r.chi2.p_value, alpha) << c.name << ": the sample histogram does not follow the pdf ("
+                                   << r.ToString() << ", alpha = " << alpha << ")";
   // The pdf is a density over the sphere: its integral is at most 1 (quadrature error 1e-3).
   EXPECT_LT(r.pdf_integral, 1.0 + 1e-3) << c.name << ": " << r.ToString();
 }
@@ -166,9 +164,9 @@ TEST(SamplerChi2Power, RejectsVisibleNormalsOfAnotherDirection) {
   const Vec3 wo = FromAngles(30, 0), other = FromAngles(40, 0);
   testing::SphereChi2Options options;
   options.seed = 78;
-  const testing::SphereChi2Outcome r = testing::RunSphereChi2(
-      [&](Point2 u) { return std::optional(d.SampleVisibleNormal(wo, u)); },
-      [&](const Vec3& wm) { return d.VisibleD(other, wm); }, options);
+  const testing::SphereChi2Outcome r =
+      testing::RunSphereChi2([&](Point2 u) { return std::optional(d.SampleVisibleNormal(wo, u)); },
+                             [&](const Vec3& wm) { return d.VisibleD(other, wm); }, options);
   EXPECT_LT(r.chi2.p_value, 1e-6) << r.ToString();
 }
 

@@ -3,10 +3,10 @@
 // optics_chi2_test.
 #include "core/optics/sampling.h"
 
+#include <gtest/gtest.h>
+
 #include <cmath>
 #include <functional>
-
-#include <gtest/gtest.h>
 
 #include "core/base/rng.h"
 
@@ -139,8 +139,8 @@ TEST(Sampling, PdfsIntegrateToOne) {
     return sum * (kPi / nt) * (kTwoPi / np);
   };
   EXPECT_NEAR(integrate([](const Vec3&) { return UniformSpherePdf(); }), 1.0, 1e-6);
-  EXPECT_NEAR(integrate([](const Vec3& w) { return w.z > 0 ? UniformHemispherePdf() : 0.0; }),
-              1.0, 1e-5);
+  EXPECT_NEAR(integrate([](const Vec3& w) { return w.z > 0 ? UniformHemispherePdf() : 0.0; }), 1.0,
+              1e-5);
   EXPECT_NEAR(integrate([](const Vec3& w) { return CosineHemispherePdf(w.z); }), 1.0, 1e-5);
 }
 
