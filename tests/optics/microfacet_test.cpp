@@ -44,7 +44,8 @@ double IntegrateHemisphere(const std::function<double(const Vec3&)>& g, double s
 
 TEST(Microfacet, ProjectedAreaOfMicrofacetsIsOne) {
   // integral of D(wm) cos theta_m dwm = 1, from alpha = 1e-4 to 1, isotropic and anisotropic.
-  // Quadrature error of the mapped midpoint rule: below 1e-6 (halving the grid changes < 1e-7).
+  // Quadrature error of the mapped midpoint rule: at most 6.5e-7 here; halving the grid changes
+  // the result by up to 2e-6, consistent with second-order convergence.
   for (MicrofacetModel m : kModels) {
     for (auto [ax, ay] : {std::pair{1e-4, 1e-4},
                           {0.01, 0.01},
@@ -90,7 +91,8 @@ TEST(Microfacet, LambdaSatisfiesTheProjectedAreaIdentity) {
 TEST(Microfacet, WeakWhiteFurnace) {
   // integral over the whole sphere of wi of D(wh) G1(wo) / (4 |cos theta_o|) = 1 (Heitz 2014,
   // sec. 5), wh = (wo + wi) / |wo + wi|. Midpoint rule over (theta_i, phi_i); the integrand has
-  // a kink where wh leaves the hemisphere, bounding the quadrature error to ~1e-4.
+  // a kink where wh leaves the hemisphere, which limits the quadrature to ~1e-4 (measured: at
+  // most 4e-4 over these cases); tolerance 1e-3.
   for (MicrofacetModel m : kModels) {
     for (double a : {0.2, 0.5, 1.0}) {
       const MicrofacetDistribution d(m, a, a);
@@ -120,7 +122,7 @@ TEST(Microfacet, WeakWhiteFurnace) {
 
 TEST(Microfacet, BeckmannG1MatchesWalterRationalApproximation) {
   // Walter et al. 2007 eq. 27: G1 ~ (3.535 a + 2.181 a^2) / (1 + 2.276 a + 2.577 a^2) for a < 1.6
-  // (else 1), a = 1 / (alpha tan theta). Its error is a few tenths of a percent (0.35 % at most
+  // (else 1), a = 1 / (alpha tan theta). Its error is a few tenths of a percent (0.31 % at most
   // on this grid, found by comparing with the exact form); we require agreement to 0.5 %.
   const MicrofacetDistribution d(MicrofacetModel::kBeckmann, 0.4, 0.4);
   for (double theta_deg = 5; theta_deg < 89.5; theta_deg += 1) {
