@@ -41,7 +41,8 @@ class BlobStore {
   virtual ~BlobStore() = default;
 
   // Stores `bytes` durably and returns their digest. Storing content that is already present
-  // returns the same digest and keeps one copy (it refreshes its recency).
+  // returns the same digest and keeps one copy (it refreshes its recency; it does not re-read the
+  // stored copy, so if that copy was damaged on disk the next Get drops it as DataLoss).
   virtual StatusOr<std::string> Put(std::string_view bytes) = 0;
   // The verified bytes of blob `digest` (see the promises above). Refreshes its recency.
   virtual StatusOr<std::string> Get(const std::string& digest) = 0;

@@ -92,6 +92,9 @@ struct NewJob {
   int32_t priority = 0;
   std::map<std::string, std::string> labels;  // <= 64; key 1..63 bytes, value <= 255 bytes
   int32_t task_count = 1;   // 1 .. kMaxTasksPerJob
+  // Non-empty (64 lowercase hex): the job is created already SUCCEEDED with this result_digest and
+  // every task SUCCEEDED with an empty tally (a result served from the cache: nothing to run).
+  std::string finished_result_digest;
 };
 
 inline constexpr int32_t kMaxTasksPerJob = 1 << 20;
@@ -124,6 +127,15 @@ struct ListJobsQuery {
   std::optional<std::string> label_value;  // ... and, if set, this value (needs label_key)
   int32_t page_size = 50;               // 1..1000; 0 means the default, 50
   std::string page_token;               // empty for the first page; else next_page_token as returned
+  bool include_spec = true;             // false: JobRecord::spec left empty (cheaper listings)
+};
+
+struct JobStoreStats {
+  int64_t jobs[5] = {0, 0, 0, 0, 0};  // by JobState value: queued, running, succeeded, failed, cancelled
+  int64_t tasks_queued = 0;           // QUEUED tasks of QUEUED/RUNNING jobs (the queue length)
+  int64_t tasks_running = 0;
+  int64_t jobs_in(JobState s) const { return jobs[static_cast<int>(s)]; }
+  std::string ToString() const;
 };
 
 struct ListJobsPage {
@@ -181,6 +193,14 @@ class JobStore {
   // Start-up recovery: every RUNNING task goes back to QUEUED, checkpoints kept. Returns how many.
   // Call once before any worker claims (a task RUNNING at that moment is from a dead process).
   virtual StatusOr<int64_t> RequeueRunning() = 0;
+
+  // Counts for health, metrics and admission limits (queue length -> RESOURCE_EXHAUSTED).
+  virtual StatusOr<JobStoreStats> Stats() = 0;
+
+  // Retention: deletes terminal jobs last updated before `before_us`, with their tasks, labels and
+  // checkpoints; their request ids become free again. Returns how many jobs were deleted. Result
+  // blobs are not touched (they live in the BlobStore, under its own eviction).
+  virtual StatusOr<int64_t> DeleteFinishedJobs(int64_t before_us) = 0;
 };
 
 }  // namespace weft::server

@@ -188,6 +188,8 @@ Status ValidateNewJob(const NewJob& job) {
     return InvalidArgument("task_count", "must be in [1, " + std::to_string(kMaxTasksPerJob) + "], got " +
                                              std::to_string(job.task_count));
   }
+  if (!job.finished_result_digest.empty() && !IsHex64(job.finished_result_digest))
+    return InvalidArgument("finished_result_digest", "must be 64 lowercase hex characters (SHA-256)");
   if (job.labels.size() > 64) return InvalidArgument("labels", "more than 64 labels");
   for (const auto& [k, v] : job.labels) {
     if (k.empty() || k.size() > 63) return InvalidArgument("labels", "key '" + k + "' must be 1..63 bytes");
@@ -237,6 +239,12 @@ std::string JobRecord::ToString() const {
     first = false;
   }
   return s + "}}";
+}
+
+std::string JobStoreStats::ToString() const {
+  std::string s = "JobStoreStats{";
+  for (int i = 0; i < 5; ++i) s += std::string(JobStateName(static_cast<JobState>(i))) + "=" + std::to_string(jobs[i]) + " ";
+  return s + "tasks_queued=" + std::to_string(tasks_queued) + " tasks_running=" + std::to_string(tasks_running) + "}";
 }
 
 std::string TaskRecord::ToString() const {
@@ -292,8 +300,10 @@ StatusOr<SqliteJobStore::JobRow> SqliteJobStore::LoadJobLocked(const std::string
   return r;
 }
 
-StatusOr<JobRecord> SqliteJobStore::LoadJobRecordLocked(int64_t seq) {
-  StatusOr<Stmt> q = db_->Prepare(std::string("SELECT ") + kJobColumns + " FROM jobs WHERE seq = ?");
+StatusOr<JobRecord> SqliteJobStore::LoadJobRecordLocked(int64_t seq, bool include_spec) {
+  std::string columns = kJobColumns;
+  if (!include_spec) columns.replace(columns.find(", spec,"), 7, ", x'',");  // keep column positions
+  StatusOr<Stmt> q = db_->Prepare("SELECT " + columns + " FROM jobs WHERE seq = ?");
   if (!q.ok()) return q.status();
   q->Bind(1, seq);
   StatusOr<bool> row = q->Step();
@@ -367,8 +377,11 @@ StatusOr<CreateJobResult> SqliteJobStore::CreateJob(const NewJob& job) {
   } else {
     ins->BindText(2, job.request_id);
   }
-  ins->BindText(3, job.cache_key).BindBlob(4, job.spec).Bind(5, static_cast<int>(JobState::kQueued));
-  ins->Bind(6, job.priority).Bind(7, now).Bind(8, now).Bind(9, job.task_count).Bind(10, job.task_count);
+  const bool finished = !job.finished_result_digest.empty();
+  ins->BindText(3, job.cache_key).BindBlob(4, job.spec)
+      .Bind(5, static_cast<int>(finished ? JobState::kSucceeded : JobState::kQueued));
+  ins->Bind(6, job.priority).Bind(7, now).Bind(8, now).Bind(9, job.task_count)
+      .Bind(10, finished ? 0 : job.task_count);
   WEFT_RETURN_IF_ERROR(ins->Run());
   StatusOr<Stmt> seq_q = db_->Prepare("SELECT last_insert_rowid()");
   if (!seq_q.ok()) return seq_q.status();
@@ -382,7 +395,14 @@ StatusOr<CreateJobResult> SqliteJobStore::CreateJob(const NewJob& job) {
     l->Bind(1, seq).BindText(2, k).BindText(3, v);
     WEFT_RETURN_IF_ERROR(l->Run());
   }
-  StatusOr<Stmt> t = db_->Prepare("INSERT INTO tasks(job_seq, idx, state, update_us) VALUES(?,?,0,?)");
+  if (finished) {
+    StatusOr<Stmt> f = db_->Prepare("UPDATE jobs SET result_digest = ?, tasks_done = task_count WHERE seq = ?");
+    if (!f.ok()) return f.status();
+    f->BindText(1, job.finished_result_digest).Bind(2, seq);
+    WEFT_RETURN_IF_ERROR(f->Run());
+  }
+  StatusOr<Stmt> t = db_->Prepare(finished ? "INSERT INTO tasks(job_seq, idx, state, update_us) VALUES(?,?,2,?)"
+                                           : "INSERT INTO tasks(job_seq, idx, state, update_us) VALUES(?,?,0,?)");
   if (!t.ok()) return t.status();
   for (int32_t i = 0; i < job.task_count; ++i) {
     t->Reset();
@@ -461,7 +481,7 @@ StatusOr<ListJobsPage> SqliteJobStore::ListJobs(const ListJobsQuery& query) {
   const bool more = static_cast<int32_t>(rows.size()) > page_size;
   if (more) rows.resize(page_size);
   for (const auto& [seq, create] : rows) {
-    StatusOr<JobRecord> job = LoadJobRecordLocked(seq);
+    StatusOr<JobRecord> job = LoadJobRecordLocked(seq, query.include_spec);
     if (!job.ok()) return job.status();
     page.jobs.push_back(std::move(*job));
   }
@@ -706,6 +726,46 @@ StatusOr<int64_t> SqliteJobStore::RequeueRunning() {
   WEFT_RETURN_IF_ERROR(txn.Commit());
   if (requeued > 0) spdlog::info("job store: requeued {} task(s) left RUNNING by a previous process", requeued);
   return requeued;
+}
+
+StatusOr<JobStoreStats> SqliteJobStore::Stats() {
+  std::lock_guard<std::mutex> lock(mu_);
+  JobStoreStats st;
+  StatusOr<Stmt> q = db_->Prepare("SELECT state, COUNT(*) FROM jobs GROUP BY state");
+  if (!q.ok()) return q.status();
+  for (;;) {
+    StatusOr<bool> row = q->Step();
+    if (!row.ok()) return row.status();
+    if (!*row) break;
+    const int64_t state = q->ColumnInt(0);
+    if (state >= 0 && state < 5) st.jobs[state] = q->ColumnInt(1);
+  }
+  StatusOr<Stmt> t = db_->Prepare(
+      "SELECT COALESCE(SUM(queued_tasks), 0) FROM jobs WHERE state IN (0, 1)");
+  if (!t.ok()) return t.status();
+  StatusOr<bool> trow = t->Step();
+  if (!trow.ok()) return trow.status();
+  st.tasks_queued = t->ColumnInt(0);
+  StatusOr<Stmt> r = db_->Prepare("SELECT COUNT(*) FROM tasks WHERE state = 1");
+  if (!r.ok()) return r.status();
+  StatusOr<bool> rrow = r->Step();
+  if (!rrow.ok()) return rrow.status();
+  st.tasks_running = r->ColumnInt(0);
+  return st;
+}
+
+StatusOr<int64_t> SqliteJobStore::DeleteFinishedJobs(int64_t before_us) {
+  std::lock_guard<std::mutex> lock(mu_);
+  Transaction txn(*db_);
+  WEFT_RETURN_IF_ERROR(txn.Begin());
+  StatusOr<Stmt> d = db_->Prepare("DELETE FROM jobs WHERE state IN (2, 3, 4) AND update_us < ?");
+  if (!d.ok()) return d.status();
+  d->Bind(1, before_us);
+  WEFT_RETURN_IF_ERROR(d->Run());  // tasks and labels go with ON DELETE CASCADE
+  const int64_t deleted = db_->Changes();
+  WEFT_RETURN_IF_ERROR(txn.Commit());
+  if (deleted > 0) spdlog::info("job store: deleted {} finished job(s) last updated before {} us", deleted, before_us);
+  return deleted;
 }
 
 }  // namespace weft::server

@@ -50,6 +50,8 @@ class SqliteJobStore final : public JobStore {
   StatusOr<TaskRecord> GetTask(const std::string& job_id, int32_t index) override;
   StatusOr<std::vector<TaskRecord>> ListTasks(const std::string& job_id) override;
   StatusOr<int64_t> RequeueRunning() override;
+  StatusOr<JobStoreStats> Stats() override;
+  StatusOr<int64_t> DeleteFinishedJobs(int64_t before_us) override;
 
   // The database file's path.
   const std::string& path() const { return path_; }
@@ -60,7 +62,7 @@ class SqliteJobStore final : public JobStore {
   struct JobRow;
   int64_t Now() const;
   StatusOr<JobRow> LoadJobLocked(const std::string& job_id);
-  StatusOr<JobRecord> LoadJobRecordLocked(int64_t seq);
+  StatusOr<JobRecord> LoadJobRecordLocked(int64_t seq, bool include_spec = true);
   StatusOr<TaskRecord> LoadTaskLocked(int64_t seq, const std::string& job_id, int32_t index);
   // Checks the job is live and the lease current; returns the job's seq.
   StatusOr<int64_t> CheckLeaseLocked(const TaskLease& lease, int64_t photons_done);

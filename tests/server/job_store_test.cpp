@@ -402,6 +402,74 @@ TEST(JobStore, ListJobsFiltersAndPages) {
   EXPECT_EQ(store->ListJobs(big).status().message().rfind("page_size:", 0), 0u);
 }
 
+TEST(JobStore, StatsCountJobsAndTheQueue) {
+  TempDir dir;
+  auto store = OpenStore(dir.path());
+  auto a = store->CreateJob(MakeJob("a", 3));
+  auto b = store->CreateJob(MakeJob("b", 2));
+  auto c = store->CreateJob(MakeJob("c", 1));
+  ASSERT_TRUE(a.ok() && b.ok() && c.ok());
+  ASSERT_TRUE(store->CancelJob(c->job.id, "").ok());
+  auto claim = store->ClaimNextTask("w");  // a's task 0
+  ASSERT_TRUE(claim.ok() && claim->has_value());
+  auto st = store->Stats();
+  ASSERT_TRUE(st.ok()) << st.status().ToString();
+  EXPECT_EQ(st->jobs_in(JobState::kRunning), 1) << st->ToString();
+  EXPECT_EQ(st->jobs_in(JobState::kQueued), 1);
+  EXPECT_EQ(st->jobs_in(JobState::kCancelled), 1);
+  EXPECT_EQ(st->tasks_queued, 4);  // a: 2 left, b: 2; c's task is cancelled
+  EXPECT_EQ(st->tasks_running, 1);
+}
+
+TEST(JobStore, DeleteFinishedJobsKeepsLiveOnesAndFreesRequestIds) {
+  TempDir dir;
+  FakeClock clock;
+  auto store = OpenStore(dir.path(), clock.fn());
+  NewJob old_done = MakeJob("old", 1);
+  old_done.request_id = "r-old";
+  old_done.labels["k"] = "v";
+  auto o = store->CreateJob(old_done);
+  auto live = store->CreateJob(MakeJob("live", 1));
+  ASSERT_TRUE(o.ok() && live.ok());
+  ASSERT_TRUE(store->CancelJob(o->job.id, "").ok());
+  clock.now->store(5'000'000);
+  auto recent = store->CreateJob(MakeJob("recent", 1));
+  ASSERT_TRUE(recent.ok());
+  ASSERT_TRUE(store->CancelJob(recent->job.id, "").ok());
+
+  auto deleted = store->DeleteFinishedJobs(/*before_us=*/2'000'000);
+  ASSERT_TRUE(deleted.ok()) << deleted.status().ToString();
+  EXPECT_EQ(*deleted, 1);
+  EXPECT_EQ(store->GetJob(o->job.id).status().code(), StatusCode::kNotFound);
+  EXPECT_TRUE(store->GetJob(live->job.id).ok()) << "a QUEUED job is never deleted, however old";
+  EXPECT_TRUE(store->GetJob(recent->job.id).ok());
+  ListJobsQuery by_label;
+  by_label.label_key = "k";
+  auto page = store->ListJobs(by_label);
+  ASSERT_TRUE(page.ok());
+  EXPECT_TRUE(page->jobs.empty()) << "labels go with the job";
+  auto again = store->CreateJob(old_done);
+  ASSERT_TRUE(again.ok());
+  EXPECT_TRUE(again->created) << "the request id is free again";
+}
+
+TEST(JobStore, ListingCanLeaveOutSpecs) {
+  TempDir dir;
+  auto store = OpenStore(dir.path());
+  ASSERT_TRUE(store->CreateJob(MakeJob(std::string(1000, 's'), 1)).ok());
+  ListJobsQuery q;
+  q.include_spec = false;
+  auto page = store->ListJobs(q);
+  ASSERT_TRUE(page.ok());
+  ASSERT_EQ(page->jobs.size(), 1u);
+  EXPECT_TRUE(page->jobs[0].spec.empty());
+  EXPECT_EQ(page->jobs[0].state, JobState::kQueued) << "other columns keep their positions";
+  EXPECT_EQ(page->jobs[0].task_count, 1);
+  auto full = store->ListJobs({});
+  ASSERT_TRUE(full.ok());
+  EXPECT_EQ(full->jobs[0].spec.size(), 1000u);
+}
+
 // The real thing: a child process writes through the store and is killed with SIGKILL (no
 // destructor, no close). Everything it committed must be there after reopening.
 TEST(JobStore, SurvivesSigkillAndRequeuesRunningTasksWithCheckpoints) {
