@@ -67,6 +67,25 @@ TEST(SlabTracer, SpecularReflectionIsFresnel) {
   }
 }
 
+TEST(SlabTracer, LambertianIncidenceSpecularIsTheHemisphericalFresnelAverage) {
+  // Diffuse (Lambertian) light on n = 1.4 from air: r_specular = 2 int_0^1 R(mu) mu dmu, computed
+  // here by the midpoint rule (2e5 cells, error < 1e-9). 3 standard errors.
+  double expect = 0;
+  const int cells = 200000;
+  for (int i = 0; i < cells; ++i) {
+    const double mu = (i + 0.5) / cells;
+    expect += 2 * FresnelDielectric(mu, 1.4) * mu / cells;
+  }
+  for (TransportMode mode : {TransportMode::kWeighted, TransportMode::kAnalog}) {
+    SlabSpec s = Spec(1.4, 0.5, 0.5, 0.9, 1, 200000, mode);
+    s.incidence = Incidence::kDiffuse;
+    const auto r = RunSlab(s);
+    ASSERT_TRUE(r.ok());
+    EXPECT_NEAR(r->Mean(r->tally.r_specular), expect, 3 * r->StdErr(r->tally.r_specular))
+        << TransportModeName(mode);
+  }
+}
+
 TEST(SlabTracer, ClearAbsorbingSlabMatchesTheFresnelSeries) {
   // sigma_s = 0, n = 1.5 in air, normal incidence: with R the Fresnel reflectance and
   // x = exp(-mua d), T = (1-R)^2 x / (1 - R^2 x^2), R_total = R + (1-R)^2 R x^2 / (1 - R^2 x^2).

@@ -61,6 +61,24 @@ TEST(SlabValidation, GiovanelliSemiInfiniteWithMismatchedIndex) {
   EXPECT_NEAR(r->Mean(r->tally.r_total), 0.2600, 3 * r->StdErr(r->tally.r_total) + 5e-5);
 }
 
+TEST(SlabValidation, PrahlAddingDoublingWithinItsStatedAccuracy) {
+  // a = 0.5, b = 1 (mua = mus = 0.5, d = 1), g = 0.9, n = 1.4 in air, collimated normal incidence:
+  // adding-doubling (Prahl, van Gemert & Welch 1993, Appl. Opt. 32:559) gives total reflection
+  // UR1 = 0.03859 and total transmission UT1 = 0.54038 with 4 quadrature points (values of the
+  // iadpython test suite, tests/test_ur1_uru.py, test_02). The paper states the method's
+  // intrinsic error as < 3 % with four quadrature points; that is the reference uncertainty here.
+  // A weak check by design: the diffuse-incidence values of the same case (URU = 0.06527) are
+  // below the hemispherical Fresnel reflectance alone (0.0768), i.e. 4 points cannot resolve
+  // grazing Fresnel terms; see docs/transport.md.
+  SlabSpec s = Spec(1.4, 0.5, 0.5, 0.9, 1, 1000000);
+  const auto r = RunSlab(s);
+  ASSERT_TRUE(r.ok());
+  EXPECT_NEAR(r->Mean(r->tally.r_total), 0.03859,
+              3 * r->StdErr(r->tally.r_total) + 0.03 * 0.03859);
+  EXPECT_NEAR(r->Mean(r->tally.t_total), 0.54038,
+              3 * r->StdErr(r->tally.t_total) + 0.03 * 0.54038);
+}
+
 // ---- Chandrasekhar's H-function: isotropic half-space, matched boundary ----------------------
 
 TEST(HFunctionReference, SatisfiesItsMomentIdentityAndTheConservativeTable) {
