@@ -23,10 +23,12 @@ using Complex = std::complex<double>;
 
 constexpr double kMaxX = 2e4;
 constexpr double kMaxMx = 2e7;
-// Terms beyond Wiscombe's count that may be added while they still matter.
-constexpr int kExtraTerms = 16;
-// Stop once (2n+1)^2 (|a_n|^2 + |b_n|^2) falls below this fraction of its largest value.
-constexpr double kTermTolerance2 = 1e-34;
+// Terms beyond Wiscombe's count that may be added while they still matter: 8 + x^(1/3).
+constexpr int kExtraTerms = 8;
+// Stop (at n >= Wiscombe's count) once a term's share of the first-order sum
+// sum (2n+1)(|a_n| + |b_n|) (the scale of S(0) and Q_ext; L1 norms of the complex values)
+// falls below this: the truncation error is then below double rounding.
+constexpr double kTermTolerance = 1e-16;
 // Below this Q_sca the phase function is taken from the m -> 1 limit shape.
 constexpr double kTinyQsca = 1e-280;
 constexpr double kShapeOffset = 1e-8;
@@ -63,10 +65,14 @@ T LogDerivativeCF(int n, T z) {
     if (c == T(0.0)) c = T(tiny);
     const T delta = c * d;
     f *= delta;
-    if (std::abs(delta - T(1.0)) < 4 * DBL_EPSILON) break;
+    if (std::norm(delta - T(1.0)) < 16 * DBL_EPSILON * DBL_EPSILON) break;
   }
   return f - static_cast<double>(n) * inv_z;
 }
+
+// 1/w with one real division (|w| stays far inside [1e-150, 1e150] wherever this is used).
+inline double Reciprocal(double w) { return 1.0 / w; }
+inline Complex Reciprocal(Complex w) { return std::conj(w) * (1.0 / std::norm(w)); }
 
 // R_n(z) = D_n(z) - (n+1)/z, the part of the log-derivative that remains after its leading
 // small-z term, by the downward recurrence R_{n-1} = -z / (2n + 1 + z R_n) (which is BH eq. 4.89,
@@ -80,11 +86,15 @@ void RemainderLogDerivatives(T z, int lo, int hi, std::vector<T>* out) {
   out->assign(hi + 1, T(0.0));
   const int start = hi + 2;
   T r = LogDerivativeCF(start, z) - static_cast<double>(start + 1) / z;
-  for (int n = start; n > lo; --n) {
+  auto step = [&](int n) {
     T den = static_cast<double>(2 * n + 1) + z * r;
     if (den == T(0.0)) den = T(1e-300);  // an exact pole: keep the recurrence finite
-    r = -z / den;
-    if (n - 1 <= hi) (*out)[n - 1] = r;
+    r = -z * Reciprocal(den);
+  };
+  for (int n = start; n > hi + 1; --n) step(n);
+  for (int n = hi + 1; n > lo; --n) {
+    step(n);
+    (*out)[n - 1] = r;
   }
 }
 
@@ -93,15 +103,16 @@ MieCoefficients Series(Complex m, double x) {
   MieCoefficients out;
   out.x = x;
   const int n_w = WiscombeTerms(x);
-  const int n_max = n_w + kExtraTerms;
+  const int n_max = n_w + kExtraTerms + static_cast<int>(std::ceil(std::cbrt(x)));
 
   // R_n(mx) and R_n(x), n = 0..n_max (R_n(x) only where n > x).
   const Complex z = m * x;
-  std::vector<Complex> rm;
+  // Scratch reused between calls on the same thread (no allocation per evaluation).
+  thread_local std::vector<Complex> rm;
+  thread_local std::vector<double> rx;
   RemainderLogDerivatives(z, 0, n_max, &rm);
   // Orders n >= n_ratio (n > x) take psi_n from the ratio form and the rearranged numerators.
   const int n_ratio = static_cast<int>(std::floor(x)) + 1;
-  std::vector<double> rx;
   if (n_ratio <= n_max) RemainderLogDerivatives(x, n_ratio, n_max, &rx);
   // 1 - m^2, formed as (1 - m)(1 + m) so that it keeps its digits when m is near 1.
   const Complex one_minus_m2 = (1.0 - m) * (1.0 + m);
@@ -117,24 +128,27 @@ MieCoefficients Series(Complex m, double x) {
     psi = psi_prev / (rx[1] + 3.0 / x);
   }
 
-  out.a.reserve(n_max);
-  out.b.reserve(n_max);
-  double sum_sca = 0, sum_abs = 0, tmax = 0;
+  out.a.resize(n_max);
+  out.b.resize(n_max);
+  int terms = n_max;
+  const Complex inv_z = 1.0 / z;
+  const double inv_x = 1.0 / x;
+  double sum_sca = 0, sum_abs = 0, sum_l1 = 0;
   Complex back = 0;
   for (int n = 1; n <= n_max; ++n) {
     if (n > 1) {
       // Advance psi, eta from order n-1 to n.
-      const double f = (2.0 * n - 1.0) / x;
+      const double f = (2.0 * n - 1.0) * inv_x;
       const double eta_next = f * eta - eta_prev;
       // psi_{n-1} = psi_n (D_n(x) + n/x) = psi_n (R_n(x) + (2n+1)/x): no cancellation for n > x.
-      const double psi_next = (n < n_ratio) ? f * psi - psi_prev : psi / (rx[n] + (2.0 * n + 1.0) / x);
+      const double psi_next = (n < n_ratio) ? f * psi - psi_prev : psi / (rx[n] + (2.0 * n + 1.0) * inv_x);
       psi_prev = psi;
       eta_prev = eta;
       psi = psi_next;
       eta = eta_next;
     }
-    const double n_over_x = n / x;
-    const Complex dmn = rm[n] + static_cast<double>(n + 1) / z;  // D_n(mx)
+    const double n_over_x = n * inv_x;
+    const Complex dmn = rm[n] + static_cast<double>(n + 1) * inv_z;  // D_n(mx)
     const Complex ua = dmn * inv_m + n_over_x;
     const Complex ub = dmn * m + n_over_x;
     // Numerators P = u psi_n - psi_{n-1}. Where n > x, psi_{n-1} = psi_n (D_n(x) + n/x) turns
@@ -152,25 +166,34 @@ MieCoefficients Series(Complex m, double x) {
     }
     const Complex den_a = pa + Complex(0.0, 1.0) * (ua * eta - eta_prev);
     const Complex den_b = pb + Complex(0.0, 1.0) * (ub * eta - eta_prev);
-    const Complex an = pa / den_a;
-    const Complex bn = pb / den_b;
-    out.a.push_back(an);
-    out.b.push_back(bn);
+    // 1/|den|^2 serves both a_n = P conj(den) / |den|^2 and the absorption term. |den| grows
+    // like eta_n n/x at small x; the loop ends long before |den|^2 could overflow, but if it
+    // ever did, fall back to the scaled complex division (and a zero absorption term).
+    const double na = std::norm(den_a), nb = std::norm(den_b);
+    const bool finite = na < 1e300 && nb < 1e300;
+    const double ia = finite ? 1.0 / na : 0.0, ib = finite ? 1.0 / nb : 0.0;
+    const Complex an = finite ? pa * std::conj(den_a) * ia : pa / den_a;
+    const Complex bn = finite ? pb * std::conj(den_b) * ib : pb / den_b;
+    out.a[n - 1] = an;
+    out.b[n - 1] = bn;
 
     const double w = 2.0 * n + 1.0;
     const double sca = std::norm(an) + std::norm(bn);
     // Re a_n - |a_n|^2 = Im(P conj Q) / |P + iQ|^2 with den = P + iQ, and the Wronskian
     // psi_{n-1} eta_n - psi_n eta_{n-1} = -1 turns Im(P conj Q) into -Im(ua): exact 0 for k = 0.
-    const double ab = -std::imag(dmn * inv_m) / std::norm(den_a) -
-                      std::imag(dmn * m) / std::norm(den_b);
+    const double ab = -ua.imag() * ia - ub.imag() * ib;
     sum_sca += w * sca;
     sum_abs += w * ab;
     back += (n % 2 == 0 ? w : -w) * (an - bn);
-    const double t = w * w * sca;
-    tmax = std::max(tmax, t);
-    if (n >= n_w && t <= kTermTolerance2 * tmax) break;
+    const double t = w * (std::fabs(an.real()) + std::fabs(an.imag()) + std::fabs(bn.real()) + std::fabs(bn.imag()));
+    sum_l1 += t;
+    if (n >= n_w && t <= kTermTolerance * sum_l1) {
+      terms = n;
+      break;
+    }
   }
-  const int terms = static_cast<int>(out.a.size());
+  out.a.resize(terms);
+  out.b.resize(terms);
   double sum_g = 0;
   for (int n = 1; n <= terms; ++n) {
     const Complex an = out.a[n - 1], bn = out.b[n - 1];

@@ -82,9 +82,10 @@ TEST(LogNormalLimits, MonodisperseIsTheSingleSphere) {
   const double area = kPi * r_um * r_um;
   const PolydisperseResult r = Must({r_um, 1.0}, m, lambda_nm, n_host, mus);
   EXPECT_EQ(r.evaluations, 1);
-  EXPECT_TRUE(RelNear(r.csca_um2, single->result.qsca * area, 1e-15));
-  EXPECT_TRUE(RelNear(r.cabs_um2, single->result.qabs * area, 1e-15));
-  EXPECT_TRUE(RelNear(r.g, single->result.g, 1e-15));
+  // x is formed in a different order here (a few ulps), amplified by d ln Q / d ln x <~ 30.
+  EXPECT_TRUE(RelNear(r.csca_um2, single->result.qsca * area, 1e-13));
+  EXPECT_TRUE(RelNear(r.cabs_um2, single->result.qabs * area, 1e-13));
+  EXPECT_TRUE(RelNear(r.g, single->result.g, 1e-13));
   // A very narrow distribution: relative change O(s^2 C''/C) with s = ln 1.0001 = 1e-4 and
   // C'' / C at most ~x^2 = 250 in ln r: tolerance 1e-5.
   const PolydisperseResult narrow = Must({r_um, 1.0001}, m, lambda_nm, n_host, mus);

@@ -1,0 +1,1 @@
+weft_bench(mie_bench SOURCES mie_bench.cpp LIBS weft_mie)
