@@ -121,6 +121,16 @@ StatusOr<VolumeRun> RunBeam(const ThreadJob& job, const ThreadModel& model,
 
   const int S = std::max(1, job.strata);
   const uint64_t per_batch = static_cast<uint64_t>(job.photons_per_batch);
+  const uint64_t budget = job.accuracy.photons;
+  const uint64_t per_round = per_batch * static_cast<uint64_t>(S);
+  const uint64_t rounds = std::max<uint64_t>(1, (budget + per_round - 1) / per_round);
+  // Photons per batch of a round: full batches, the last round shortened (equally for every
+  // stratum) so that the total does not exceed the budget by more than S - 1.
+  auto BatchPhotons = [&](uint64_t round) {
+    if (round + 1 < rounds) return per_batch;
+    const uint64_t left = budget - round * per_round;
+    return std::min(per_batch, (left + S - 1) / S);
+  };
 
   auto work = [&](int task, uint64_t round) {
     BeamBatch out;
@@ -129,7 +139,8 @@ StatusOr<VolumeRun> RunBeam(const ThreadJob& job, const ThreadModel& model,
     out.cross.assign(n_cross * n_cross * K * 2, 0.0);
     Rng rng(job.seed, task_offset + static_cast<uint64_t>(task), round);
     std::vector<double> scratch(4 * K), absorbed(K);
-    for (uint64_t p = 0; p < per_batch; ++p) {
+    const uint64_t count = BatchPhotons(round);
+    for (uint64_t p = 0; p < count; ++p) {
       out.photons++;
       // Inclination: stratum `task` of the domain's probability.
       const double u = (task + rng.Uniform()) / S * p_dom;
@@ -254,9 +265,6 @@ StatusOr<VolumeRun> RunBeam(const ThreadJob& job, const ThreadModel& model,
     run.error = EnergyWeightedError(g, K, run.value, run.se, nullptr);
   };
 
-  const uint64_t budget = job.accuracy.photons;
-  const uint64_t per_round = per_batch * static_cast<uint64_t>(S);
-  const uint64_t rounds = std::max<uint64_t>(1, (budget + per_round - 1) / per_round);
   for (uint64_t round = 0; round < rounds; ++round) {
     RunRound(job.threads, S, round, work, merge);
     finish();

@@ -65,6 +65,13 @@ StatusOr<VolumeRun> RunVsf(const ThreadJob& job, const ThreadModel& model,
   const bool fold = job.fold_symmetries;
   const Frame frame_a = SurfaceFrame(0.0);
   const uint64_t per_batch = static_cast<uint64_t>(job.photons_per_batch);
+  const uint64_t budget = job.accuracy.photons;
+  const uint64_t per_round = per_batch * nA;
+  const uint64_t rounds = std::max<uint64_t>(1, (budget + per_round - 1) / per_round);
+  auto BatchPhotons = [&](uint64_t round) {  // the last round shortened, equally for every cell
+    if (round + 1 < rounds) return per_batch;
+    return std::min(per_batch, (budget - round * per_round + nA - 1) / nA);
+  };
 
   auto cell_a = [&](const Vec3& w) -> int {  // VSF incident cell of w (A's frame), -1 if below
     double th, ph;
@@ -80,7 +87,8 @@ StatusOr<VolumeRun> RunVsf(const ThreadJob& job, const ThreadModel& model,
     const int ti = task / nap, pi = task % nap;
     const double c0 = std::cos(a_theta.edges()[ti]), c1 = std::cos(a_theta.edges()[ti + 1]);
     const double p0 = a_phi.edges()[pi], p1 = a_phi.edges()[pi + 1];
-    for (uint64_t p = 0; p < per_batch; ++p) {
+    const uint64_t count = BatchPhotons(round);
+    for (uint64_t p = 0; p < count; ++p) {
       out.photons++;
       // Uniform radiance over the cell: flux per direction ~ cos theta, so cos^2 theta is uniform.
       const double ct = std::sqrt(c1 * c1 + (c0 * c0 - c1 * c1) * rng.Uniform());
@@ -159,9 +167,6 @@ StatusOr<VolumeRun> RunVsf(const ThreadJob& job, const ThreadModel& model,
     return den > 0 ? std::sqrt(num / den) : 0.0;
   };
 
-  const uint64_t budget = job.accuracy.photons;
-  const uint64_t per_round = per_batch * nA;
-  const uint64_t rounds = std::max<uint64_t>(1, (budget + per_round - 1) / per_round);
   for (uint64_t round = 0; round < rounds; ++round) {
     RunRound(job.threads, static_cast<int>(nA), round, work, merge);
     if (AfterRound(job, clock, run.photons, budget, vsf_error(), &run)) break;
