@@ -32,8 +32,10 @@ inline CosSin SampleAzimuth(Rng& rng) {
     // Both coordinates from one 64-bit draw: 32 bits each, cell centres of a 2^32 grid on
     // (-1, 1), so the azimuth is uniform to ~1e-9 rad (far below any tally's resolution).
     const uint64_t bits = rng.NextU64();
-    const double x = (static_cast<double>(bits >> 32) + 0.5) * 0x1.0p-31 - 1.0;
-    const double y = (static_cast<double>(bits & 0xffffffffu) + 0.5) * 0x1.0p-31 - 1.0;
+    // (int64 conversions: exact for these values, and one instruction each.)
+    const auto hi = static_cast<int64_t>(bits >> 32), lo = static_cast<int64_t>(bits & 0xffffffffu);
+    const double x = (static_cast<double>(hi) + 0.5) * 0x1.0p-31 - 1.0;
+    const double y = (static_cast<double>(lo) + 0.5) * 0x1.0p-31 - 1.0;
     const double r2 = x * x + y * y;
     if (r2 < 1.0 && r2 > 1e-300) {
       const double inv = 1.0 / r2;

@@ -59,7 +59,7 @@ double SampleSlow(Rng& rng, int layer, double x) {
     // Rejected: start over with a fresh layer.
     const uint64_t bits = rng.NextU64();
     layer = static_cast<int>(bits & 0xff);
-    const double u = static_cast<double>(bits >> 11) * 0x1.0p-53;
+    const double u = static_cast<double>(static_cast<int64_t>(bits >> 11)) * 0x1.0p-53;
     x = u * t.x[layer];
     if (u < t.ratio[layer]) return x;
   }

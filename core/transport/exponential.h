@@ -41,7 +41,7 @@ inline const ziggurat_internal::Tables& ExponentialTables() {
 inline double SampleExponential(Rng& rng, const ziggurat_internal::Tables& t) {
   const uint64_t bits = rng.NextU64();
   const int layer = static_cast<int>(bits & 0xff);
-  const double u = static_cast<double>(bits >> 11) * 0x1.0p-53;  // disjoint bits from the layer
+  const double u = static_cast<double>(static_cast<int64_t>(bits >> 11)) * 0x1.0p-53;  // disjoint bits from the layer
   if (u < t.ratio[layer]) return u * t.x[layer];
   return ziggurat_internal::SampleSlow(rng, layer, u * t.x[layer]);
 }
