@@ -100,7 +100,13 @@ int Dispatch(int argc, char** argv) {
     PrintTopHelp();
     return argc < 2 ? kExitBadInput : kExitOk;
   }
-  const std::string name = argv[1];
+  std::string name = argv[1];
+  int first_arg = 2;
+  // Two-word commands ("fabric geometry") take precedence over a one-word command of the first word.
+  if (argc >= 3) {
+    const std::string two = name + " " + argv[2];
+    if (Registry().count(two)) name = two, first_arg = 3;
+  }
   auto it = Registry().find(name);
   if (it == Registry().end()) {
     std::cerr << "weft: unknown command '" << name << "' (see `weft --help`)\n";
@@ -112,7 +118,7 @@ int Dispatch(int argc, char** argv) {
   for (const auto& f : c.flags) {
     if (!f.default_value.empty()) args.defaults_[f.name] = f.default_value;
   }
-  for (int i = 2; i < argc; ++i) {
+  for (int i = first_arg; i < argc; ++i) {
     std::string a = argv[i];
     if (a == "--help" || a == "-h") {
       PrintCommandHelp(c);

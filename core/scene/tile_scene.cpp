@@ -279,7 +279,8 @@ void TileScene::FillHit(const RTCRayHit& rh, const Vec3& p, const Vec3& dir, Til
       s = (info.first_segment + static_cast<int>(rh.hit.primID) + rh.hit.u) * info.ds;
   }
   for (int it = 0; it < 12; ++it) {
-    const Vec3 c = y.path.Eval(s), d1 = y.path.Derivative(s), d2 = y.path.SecondDerivative(s);
+    Vec3 c, d1, d2;
+    y.path.EvalAll(s, &c, &d1, &d2);
     const double gval = Dot(c - p, d1);
     const double gder = Dot(d1, d1) + Dot(c - p, d2);
     if (!(gder > 0)) break;
@@ -287,8 +288,9 @@ void TileScene::FillHit(const RTCRayHit& rh, const Vec3& p, const Vec3& dir, Til
     s -= step;
     if (std::fabs(step) < 1e-10 * spacing) break;
   }
-  const Vec3 c = y.path.Eval(s);
-  const Vec3 t = Normalize(y.path.Derivative(s));
+  Vec3 c, d1, d2;
+  y.path.EvalAll(s, &c, &d1, &d2);
+  const Vec3 t = Normalize(d1);
   Vec3 v = p - c;
   v -= t * Dot(v, t);
   const double dist = Length(v);
@@ -359,38 +361,35 @@ TraceResult TileScene::Trace(const Vec3& origin, const Vec3& dir_in, double tnea
       rh.hit.primID = RTC_INVALID_GEOMETRY_ID;
       rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
       rtcIntersect1(scene_.get(), &ctx, &rh);
-      if (rh.hit.geomID != RTC_INVALID_GEOMETRY_ID && kind_ == TileGeometryKind::kBSplineCurves) {
+      if (rh.hit.geomID != RTC_INVALID_GEOMETRY_ID) {
+        TileHit& h = res.hit;
+        const Vec3 q_column = p + d * static_cast<double>(rh.ray.tfar);  // in the column [0, L]
+        FillHit(rh, q_column, d, &h);
+        Vec3 q = q_column;
+        long long hx = cx, hy = cy;
+        if (q.x >= lx_) q.x -= lx_, ++hx;
+        if (q.x < 0) q.x += lx_, --hx;
+        if (q.y >= ly_) q.y -= ly_, ++hy;
+        if (q.y < 0) q.y += ly_, --hy;
         // Embree's round B-spline intersector very rarely reports a hit off the tube (a phantom:
         // ~1 in 1e5 grazing rays, tens of um away, depending on the ray origin). The exact distance
         // to the centre line exposes it; skip past it and query the same segment again.
-        TileHit probe;
-        const Vec3 q = p + d * static_cast<double>(rh.ray.tfar);
-        FillHit(rh, q, d, &probe);
-        const double r = geometry_->yarns()[rh.hit.geomID].radius_um;
-        if (std::fabs(probe.radial_error_um) > kPhantomTolerance * r && phantom_retries < 8) {
+        const double r = geometry_->yarns()[h.yarn].radius_um;
+        if (kind_ == TileGeometryKind::kBSplineCurves &&
+            std::fabs(h.radial_error_um) > kPhantomTolerance * r && phantom_retries < 8) {
           phantom_hits_.fetch_add(1, std::memory_order_relaxed);
           ++phantom_retries;
           tnear_rem = static_cast<double>(rh.ray.tfar) + 1e-4 * r;
           --wraps;  // same segment again
           continue;
         }
-      }
-      if (rh.hit.geomID != RTC_INVALID_GEOMETRY_ID) {
         res.outcome = TraceOutcome::kHit;
         res.wraps = wraps;
-        TileHit& h = res.hit;
         h.t = t_acc + rh.ray.tfar;
-        Vec3 q = p + d * static_cast<double>(rh.ray.tfar);
-        long long hx = cx, hy = cy;
-        if (q.x >= lx_) q.x -= lx_, ++hx;
-        if (q.x < 0) q.x += lx_, --hx;
-        if (q.y >= ly_) q.y -= ly_, ++hy;
-        if (q.y < 0) q.y += ly_, --hy;
         h.p = q;
         h.cell_x = static_cast<int>(hx);
         h.cell_y = static_cast<int>(hy);
         h.p_world = origin + d * h.t;
-        FillHit(rh, q, d, &h);
         return res;
       }
     }

@@ -182,4 +182,22 @@ Vec3 PeriodicSpline3::SecondDerivative(double t) const {
   return m_[l.k] * l.a + m_[k1] * l.b;
 }
 
+void PeriodicSpline3::EvalAll(double t, Vec3* p, Vec3* d1, Vec3* d2) const {
+  const Local l = Locate(t);
+  const int n = size();
+  if (n == 1) {
+    *p = q_[0] + period_vector_ * (l.shift / period_);
+    *d1 = period_vector_ / period_;
+    *d2 = Vec3();
+    return;
+  }
+  const int k1 = (l.k + 1) % n;
+  const double h2 = l.h * l.h / 6.0;
+  *p = q_[l.k] * l.a + q_[k1] * l.b + (m_[l.k] * (l.a * l.a * l.a - l.a) + m_[k1] * (l.b * l.b * l.b - l.b)) * h2 +
+       period_vector_ * (l.shift / period_);
+  *d1 = (q_[k1] - q_[l.k]) / l.h + (m_[k1] * (3 * l.b * l.b - 1) - m_[l.k] * (3 * l.a * l.a - 1)) * (l.h / 6.0) +
+        period_vector_ / period_;
+  *d2 = m_[l.k] * l.a + m_[k1] * l.b;
+}
+
 }  // namespace weft

@@ -39,6 +39,8 @@ class PeriodicSpline3 {
   Vec3 Eval(double t) const;
   Vec3 Derivative(double t) const;
   Vec3 SecondDerivative(double t) const;
+  // All three at once (one segment search): position, first and second derivative.
+  void EvalAll(double t, Vec3* p, Vec3* d1, Vec3* d2) const;
 
   double period() const { return period_; }
   const Vec3& period_vector() const { return period_vector_; }

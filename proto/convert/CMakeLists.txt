@@ -6,3 +6,6 @@ target_link_libraries(weft_spec PUBLIC weft_proto weft_medium weft_spectral weft
 # thread engine (owner: thread): JobSpec -> thread::ThreadJob
 target_sources(weft_spec PRIVATE thread_convert.cpp)
 target_link_libraries(weft_spec PUBLIC weft_thread)
+# fabric geometry (owner: weave): FabricGeometry -> FabricGeometryParams, TubeOptions
+target_sources(weft_spec PRIVATE fabric_convert.cpp)
+target_link_libraries(weft_spec PUBLIC weft_weave)

@@ -54,6 +54,14 @@ TEST(PeriodicSpline, C2AcrossKnotsAndSeam) {
     EXPECT_LT(Length(s->SecondDerivative(t + eps) - s->SecondDerivative(t - eps)), 1e-6)
         << "curvature jump at " << t;
   }
+  // EvalAll agrees with the separate calls.
+  for (double t = -2; t < 6; t += 0.41) {
+    Vec3 p, d1, d2;
+    s->EvalAll(t, &p, &d1, &d2);
+    EXPECT_EQ(p, s->Eval(t));
+    EXPECT_EQ(d1, s->Derivative(t));
+    EXPECT_EQ(d2, s->SecondDerivative(t));
+  }
   // Derivative is the derivative of Eval (central difference).
   for (double t = 0; t < 8; t += 0.37) {
     const Vec3 fd = (s->Eval(t + 1e-6) - s->Eval(t - 1e-6)) / 2e-6;

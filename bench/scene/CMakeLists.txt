@@ -1,0 +1,1 @@
+weft_bench(scene_bench SOURCES scene_bench.cpp LIBS weft_scene)
