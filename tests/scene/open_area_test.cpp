@@ -10,6 +10,7 @@
 
 #include <cmath>
 
+#include "core/base/math.h"
 #include "core/base/rng.h"
 #include "core/scene/tile_scene.h"
 
@@ -57,6 +58,50 @@ TEST(OpenArea, TracedMatchesGeometryWithinBinomialError) {
                                      << " vs geometry " << f << " (se " << se << ")";
     }
   }
+}
+
+// At oblique incidence the inscribed-polygon tube shadows less than the round one, by a width
+// ~ 2 r (1 - cos(pi / M)) per yarn: triangles overestimate transmission, with a bias that falls
+// like 1 / M^2, while the exact B-spline tube has none. Same rays for every scene, so differences
+// are paired: their standard error is sqrt(#rays that disagree) / N.
+TEST(OpenArea, TriangleTubesConvergeToTheExactTubeAtObliqueIncidence) {
+  const FabricGeometry g = *FabricGeometry::Build({});
+  const int n = 100000;
+  const double th = 60 * kPi / 180;
+  const Vec3 d(std::sin(th) * std::cos(0.3), std::sin(th) * std::sin(0.3), -std::cos(th));
+  auto passes = [&](TileGeometryKind kind, int m) {
+    TileSceneOptions o;
+    o.kind = kind;
+    o.tube.points_per_crossing = m;
+    o.tube.ring_segments = m;
+    const TileScene s = std::move(TileScene::Build(g, o)).value();
+    Rng rng(77);
+    std::vector<char> out(n);
+    for (int i = 0; i < n; ++i) {
+      const Vec3 origin(rng.Uniform() * s.tile_x(), rng.Uniform() * s.tile_y(), s.z_top());
+      out[i] = s.Trace(origin, d).outcome == TraceOutcome::kEscapedBottom;
+    }
+    return out;
+  };
+  const auto exact = passes(TileGeometryKind::kBSplineCurves, 16);
+  struct Diff { double bias, se; };
+  auto diff = [&](const std::vector<char>& a) {
+    long long da = 0, disagree = 0;
+    for (int i = 0; i < n; ++i) {
+      da += a[i] - exact[i];
+      disagree += a[i] != exact[i];
+    }
+    return Diff{static_cast<double>(da) / n, std::sqrt(static_cast<double>(disagree)) / n};
+  };
+  const Diff d8 = diff(passes(TileGeometryKind::kTriangles, 8));
+  const Diff d16 = diff(passes(TileGeometryKind::kTriangles, 16));
+  const Diff d64 = diff(passes(TileGeometryKind::kTriangles, 64));
+  EXPECT_GT(d8.bias, 4 * d8.se) << "M=8 should visibly overestimate transmission";
+  EXPECT_GT(d16.bias, 4 * d16.se);
+  EXPECT_LT(d16.bias, d8.bias);
+  // 1/M^2: bias(64) ~ bias(16) / 16; allow / 4 plus 4 standard errors.
+  EXPECT_LT(d64.bias, d16.bias / 4 + 4 * d64.se) << d16.bias << " " << d64.bias;
+  EXPECT_GT(d64.bias, -4 * d64.se);
 }
 
 TEST(OpenArea, AnalyticValues) {
