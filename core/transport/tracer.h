@@ -5,8 +5,9 @@
 // One step of TracePhoton:
 //  1. free path s = Exp(1) / sigma_t (ziggurat, exponential.h). The media are convex, so the
 //     path stays inside iff its end point does (geometry.Contains): then step 3. Otherwise the
-//     wall distance from geometry.Exit, decided by the direction. A fresh s after every boundary
-//     reflection is exact (memorylessness).
+//     wall distance t from geometry.Exit, decided by the direction, and s < t still means an
+//     interaction (rounding at the wall). A fresh s after every boundary reflection is exact
+//     (memorylessness).
 //  2. the path leaves: move to the wall (re-projected), Fresnel for unpolarised light with
 //     eta = n_outside / n_inside: reflect with probability R (R = 1 under total internal
 //     reflection) and continue, or refract out: sink.OnExit, Fate::kExited.
@@ -151,48 +152,56 @@ class Tracer {
         sink.OnDiscard(*ph, Fate::kStepCap);
         return finish(Fate::kStepCap);
       }
-      if (sigma_t_ > 0) {
-        const double s = SampleExponential(rng, exp_tables_) * inv_sigma_t_;
-        const Vec3 q = ph->p + ph->d * s;
-        if (geometry_.Contains(q)) {
-          // Interaction at q (the path stays inside: the medium is convex).
-          ph->p = q;
-          ++events;
-          if (analog_) {
-            if (rng.Uniform() >= albedo_) {
-              sink.OnAbsorb(*ph, ph->w);
-              return finish(Fate::kAbsorbed);
-            }
-          } else {
-            const double absorbed = ph->w * (1.0 - albedo_);
-            if (absorbed > 0) sink.OnAbsorb(*ph, absorbed);
-            ph->w -= absorbed;
-            if (ph->w < opt_.roulette_threshold) {
-              if (rng.Uniform() < survive_p_) {
-                sink.OnRoulette(*ph, ph->w * (opt_.roulette_boost - 1.0));
-                ph->w *= opt_.roulette_boost;
-                ++counters->roulette_survivals;
-              } else {
-                sink.OnRoulette(*ph, -ph->w);
-                ++counters->roulette_kills;
-                return finish(Fate::kRouletteKilled);
-              }
-            }
-          }
-          if (ph->n_scatter >= opt_.max_scatterings) {
-            ++counters->scatter_cap_stops;
-            sink.OnDiscard(*ph, Fate::kScatterCap);
-            return finish(Fate::kScatterCap);
-          }
-          const double mu = phase_(rng.Uniform());
-          const CosSin phi = SampleAzimuth(rng);
-          ph->d = RotateDirection(ph->d, mu, phi.c, phi.s);
-          ++ph->n_scatter;
-          ++scatterings;
-          continue;
-        }
+      // The free path ends inside (the medium is convex, so the whole path is inside) or, when
+      // the end point is outside, the wall decides: only then is Exit solved. The second test
+      // keeps the exact s < t semantics where rounding makes Contains ambiguous (a photon on the
+      // wall with a path shorter than the wall's rounding).
+      const double s = sigma_t_ > 0 ? SampleExponential(rng, exp_tables_) * inv_sigma_t_
+                                    : std::numeric_limits<double>::infinity();
+      const Vec3 q = ph->p + ph->d * s;
+      BoundaryHit hit;
+      bool interacts = sigma_t_ > 0 && geometry_.Contains(q);
+      if (!interacts) {
+        hit = geometry_.Exit(ph->p, ph->d);
+        interacts = s < hit.t;
       }
-      const BoundaryHit hit = geometry_.Exit(ph->p, ph->d);
+      if (interacts) {
+        // Interaction at q.
+        ph->p = q;
+        ++events;
+        if (analog_) {
+          if (rng.Uniform() >= albedo_) {
+            sink.OnAbsorb(*ph, ph->w);
+            return finish(Fate::kAbsorbed);
+          }
+        } else {
+          const double absorbed = ph->w * (1.0 - albedo_);
+          if (absorbed > 0) sink.OnAbsorb(*ph, absorbed);
+          ph->w -= absorbed;
+          if (ph->w < opt_.roulette_threshold) {
+            if (rng.Uniform() < survive_p_) {
+              sink.OnRoulette(*ph, ph->w * (opt_.roulette_boost - 1.0));
+              ph->w *= opt_.roulette_boost;
+              ++counters->roulette_survivals;
+            } else {
+              sink.OnRoulette(*ph, -ph->w);
+              ++counters->roulette_kills;
+              return finish(Fate::kRouletteKilled);
+            }
+          }
+        }
+        if (ph->n_scatter >= opt_.max_scatterings) {
+          ++counters->scatter_cap_stops;
+          sink.OnDiscard(*ph, Fate::kScatterCap);
+          return finish(Fate::kScatterCap);
+        }
+        const double mu = phase_(rng.Uniform());
+        const CosSin phi = SampleAzimuth(rng);
+        ph->d = RotateDirection(ph->d, mu, phi.c, phi.s);
+        ++ph->n_scatter;
+        ++scatterings;
+        continue;
+      }
       if (!std::isfinite(hit.t)) {
         // No wall ahead and no interaction: only possible in a clear medium.
         ++counters->lost;
