@@ -9,6 +9,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 
 #include "core/base/math.h"
 #include "core/base/rng.h"
@@ -96,6 +97,11 @@ TEST(OpenArea, TriangleTubesConvergeToTheExactTubeAtObliqueIncidence) {
   const Diff d8 = diff(passes(TileGeometryKind::kTriangles, 8));
   const Diff d16 = diff(passes(TileGeometryKind::kTriangles, 16));
   const Diff d64 = diff(passes(TileGeometryKind::kTriangles, 64));
+  long long t_exact = 0;
+  for (char c : exact) t_exact += c;
+  std::printf("transmission at 60 deg: exact tube %.5f; triangle tubes minus exact: M=8 %+.5f, M=16 %+.5f, "
+              "M=64 %+.5f (paired se %.5f, %.5f, %.5f)\n",
+              static_cast<double>(t_exact) / n, d8.bias, d16.bias, d64.bias, d8.se, d16.se, d64.se);
   EXPECT_GT(d8.bias, 4 * d8.se) << "M=8 should visibly overestimate transmission";
   EXPECT_GT(d16.bias, 4 * d16.se);
   EXPECT_LT(d16.bias, d8.bias);
