@@ -45,6 +45,26 @@ void BM_Tracer(benchmark::State& state) {
 }
 BENCHMARK(BM_Tracer)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->MinTime(1.0);
 
+// Long histories: semi-infinite, mua = 1, mus = 99, g = 0.75 (~180 events per photon), so the
+// per-event cost shows without the per-photon launch/exit/tally cost of the thin slab.
+void BM_TracerDeep(benchmark::State& state) {
+  SlabSpec spec = VanDeHulst(TransportMode::kWeighted);
+  spec.mua = 1;
+  spec.mus = 99;
+  spec.thickness = INFINITY;
+  uint64_t batch = 0, events = 0;
+  for (auto _ : state) {
+    SlabTally tally;
+    Rng rng(8, 0, batch++);
+    RunSlabBatch(spec, 2000, rng, &tally);
+    events += tally.counters.events;
+    benchmark::DoNotOptimize(tally.r_diffuse.sum);
+  }
+  state.counters["events_per_s"] = benchmark::Counter(static_cast<double>(events),
+                                                      benchmark::Counter::kIsRate);
+}
+BENCHMARK(BM_TracerDeep)->Unit(benchmark::kMillisecond)->MinTime(1.0);
+
 // The MCML peer (after Wang, Jacques & Zheng 1995, sections 3.3-3.8; written from the paper's
 // equations, not from mcml.c). Matched boundaries (n = 1), so a photon reaching a face leaves.
 struct McmlTally {
