@@ -22,7 +22,9 @@
 // crash of the process (and, with SqliteJobStore's default options, loss of power). A crash mid-call
 // leaves either all or none of it. After a crash, tasks that were RUNNING are still RUNNING in
 // the store; the server calls RequeueRunning() once at start-up, before any worker claims, which
-// puts them back to QUEUED with their last saved checkpoint and photons_done intact.
+// puts them back to QUEUED with their last saved checkpoint and photons_done intact. A crash
+// between a job's last CompleteTask and its FinishJob leaves a job with every task SUCCEEDED but
+// not finished; ListJobsReadyToFinish() finds those so the server can assemble their results.
 //
 // Errors (weft::Status): unknown job/task -> NotFound; an illegal transition (checkpointing a task
 // that is not RUNNING, finishing a job with tasks left) -> FailedPrecondition; an operation on a
@@ -193,6 +195,9 @@ class JobStore {
   // Start-up recovery: every RUNNING task goes back to QUEUED, checkpoints kept. Returns how many.
   // Call once before any worker claims (a task RUNNING at that moment is from a dead process).
   virtual StatusOr<int64_t> RequeueRunning() = 0;
+
+  // QUEUED/RUNNING jobs whose tasks are all SUCCEEDED (awaiting FinishJob), oldest first.
+  virtual StatusOr<std::vector<JobRecord>> ListJobsReadyToFinish() = 0;
 
   // Counts for health, metrics and admission limits (queue length -> RESOURCE_EXHAUSTED).
   virtual StatusOr<JobStoreStats> Stats() = 0;

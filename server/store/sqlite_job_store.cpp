@@ -728,6 +728,27 @@ StatusOr<int64_t> SqliteJobStore::RequeueRunning() {
   return requeued;
 }
 
+StatusOr<std::vector<JobRecord>> SqliteJobStore::ListJobsReadyToFinish() {
+  std::lock_guard<std::mutex> lock(mu_);
+  StatusOr<Stmt> q = db_->Prepare(
+      "SELECT seq FROM jobs WHERE state IN (0, 1) AND tasks_done = task_count ORDER BY create_us, seq");
+  if (!q.ok()) return q.status();
+  std::vector<int64_t> seqs;
+  for (;;) {
+    StatusOr<bool> row = q->Step();
+    if (!row.ok()) return row.status();
+    if (!*row) break;
+    seqs.push_back(q->ColumnInt(0));
+  }
+  std::vector<JobRecord> jobs;
+  for (int64_t seq : seqs) {
+    StatusOr<JobRecord> job = LoadJobRecordLocked(seq);
+    if (!job.ok()) return job.status();
+    jobs.push_back(std::move(*job));
+  }
+  return jobs;
+}
+
 StatusOr<JobStoreStats> SqliteJobStore::Stats() {
   std::lock_guard<std::mutex> lock(mu_);
   JobStoreStats st;

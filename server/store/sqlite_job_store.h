@@ -50,6 +50,7 @@ class SqliteJobStore final : public JobStore {
   StatusOr<TaskRecord> GetTask(const std::string& job_id, int32_t index) override;
   StatusOr<std::vector<TaskRecord>> ListTasks(const std::string& job_id) override;
   StatusOr<int64_t> RequeueRunning() override;
+  StatusOr<std::vector<JobRecord>> ListJobsReadyToFinish() override;
   StatusOr<JobStoreStats> Stats() override;
   StatusOr<int64_t> DeleteFinishedJobs(int64_t before_us) override;
 

@@ -402,6 +402,35 @@ TEST(JobStore, ListJobsFiltersAndPages) {
   EXPECT_EQ(store->ListJobs(big).status().message().rfind("page_size:", 0), 0u);
 }
 
+TEST(JobStore, CrashBeforeFinishJobLeavesJobReadyToFinish) {
+  TempDir dir;
+  std::string id;
+  {
+    auto store = OpenStore(dir.path());
+    auto job = store->CreateJob(MakeJob("s", 2));
+    auto other = store->CreateJob(MakeJob("t", 2));  // not done: must not be listed
+    ASSERT_TRUE(job.ok() && other.ok());
+    id = job->job.id;
+    for (int i = 0; i < 2; ++i) {
+      auto c = store->ClaimNextTask("w");
+      ASSERT_TRUE(c.ok() && c->has_value());
+      ASSERT_EQ((*c)->task.job_id, id);
+      ASSERT_TRUE(store->CompleteTask((*c)->lease(), "final", 10).ok());
+    }
+  }  // "crash" before FinishJob
+  auto store = OpenStore(dir.path());
+  ASSERT_TRUE(store->RequeueRunning().ok());
+  auto ready = store->ListJobsReadyToFinish();
+  ASSERT_TRUE(ready.ok()) << ready.status().ToString();
+  ASSERT_EQ(ready->size(), 1u);
+  EXPECT_EQ((*ready)[0].id, id);
+  EXPECT_EQ((*ready)[0].tasks_done, 2);
+  ASSERT_TRUE(store->FinishJob(id, Key('f')).ok());
+  ready = store->ListJobsReadyToFinish();
+  ASSERT_TRUE(ready.ok());
+  EXPECT_TRUE(ready->empty());
+}
+
 TEST(JobStore, StatsCountJobsAndTheQueue) {
   TempDir dir;
   auto store = OpenStore(dir.path());
