@@ -136,12 +136,12 @@ class TileScene {
   size_t primitives_ = 0, memory_bytes_ = 0;
   // Counter only (relaxed atomic): does not affect results. Reset to 0 by moves.
   struct Counter {
-    std::atomic<uint64_t> v{0};
+    mutable std::atomic<uint64_t> v{0};
     Counter() = default;
     Counter(Counter&&) noexcept {}
     Counter& operator=(Counter&&) noexcept { v = 0; return *this; }
     uint64_t load(std::memory_order o) const { return v.load(o); }
-    void fetch_add(uint64_t n, std::memory_order o) const { const_cast<std::atomic<uint64_t>&>(v).fetch_add(n, o); }
+    void fetch_add(uint64_t n, std::memory_order o) const { v.fetch_add(n, o); }
   };
   Counter phantom_hits_;
 };
