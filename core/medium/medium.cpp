@@ -22,37 +22,43 @@ std::string Num(double v) {
 
 std::string AtBand(double v, double wl) { return Num(v) + " at " + Num(wl) + " nm"; }
 
-// One node of the size quadrature: radius (um) and its share of the particles.
-struct SizeNode {
-  double r = 0, w = 0;
-};
-
-// Mie efficiencies of one size node.
+// One node of the size quadrature: its radius, its share of the particles, and its Mie solution
+// (the series coefficients are kept so that the phase tabulation evaluates new angles without
+// solving the sphere again).
 struct NodeOptics {
   double r = 0, w = 0, x = 0;
   double c_sca = 0, c_abs = 0, g = 0;  // um^2, um^2, 1
+  std::shared_ptr<const mie::MieCoefficients> coef;
 };
 
 class MieCounter {
  public:
   explicit MieCounter(MediumStats* stats) : stats_(stats) {}
-  void Count(long long angles) {
+  void CountSolve() {
     ++stats_->mie_calls;
-    stats_->mie_angles += angles;
     g_mie_calls.fetch_add(1, std::memory_order_relaxed);
   }
+  void CountAngles(long long n) { stats_->mie_angles += n; }
 
  private:
   MediumStats* stats_;
 };
 
-// Solves the efficiencies over the size quadrature of one population at one band. Log-normal:
-// trapezoid nodes in ln r, spaced ln(sigma_g) / nodes_per_sigma; 5 sigma below the median and
-// upwards until the node's share of the extinction falls below 1e-7 (the C ~ r^2 ... r^6 weighting
-// moves the extinction-weighted distribution up by 2 ... 6 ln^2 sigma_g), at least 5 sigma.
-StatusOr<std::vector<NodeOptics>> SolveSizes(const ParticlePopulation& p, std::complex<double> m,
-                                             double n_host, double wl_nm, int nodes_per_sigma,
-                                             const std::string& field, MieCounter* counter) {
+// The efficiencies of one population at one band over its size distribution.
+// Log-normal: the trapezoid rule in t = ln r (where the weight is a Gaussian) on
+// [mu - 6 s, t_max], t_max found at the base spacing s / 4 by walking up from the median until a
+// node's share of the extinction falls below 1e-8 (at least 6 s above; the C ~ r^2 ... r^6
+// weighting moves the extinction-weighted distribution up by 2 ... 6 s^2). Then the spacing is
+// halved (reusing every node) until C_sca, C_abs and C_sca g change by less than `rel_tol`
+// between levels: sharp Mie resonances (high index, e.g. TiO2) need ~100 nodes per s.
+struct SizeQuadrature {
+  std::vector<NodeOptics> nodes;  // the finest level, ordered by radius; weights sum to 1
+  size_t phase_stride = 1;        // every phase_stride-th node suffices for the phase function
+};
+
+StatusOr<SizeQuadrature> SolveSizes(const ParticlePopulation& p, std::complex<double> m, double n_host,
+                                    double wl_nm, double rel_tol, double phase_tol,
+                                    const std::string& field, MieCounter* counter) {
   const double k0 = kTwoPi * n_host / (wl_nm * 1e-3);  // x = k0 r, r in um
   auto solve = [&](double r, double w, NodeOptics* out) -> Status {
     const double x = k0 * r;
@@ -62,41 +68,130 @@ StatusOr<std::vector<NodeOptics>> SolveSizes(const ParticlePopulation& p, std::c
                                         (m.imag() >= 0 ? "+" : "") + Num(m.imag()) + "i, x = " + Num(x) +
                                         ") is out of range: " + valid.message());
     }
-    auto res = mie::Compute(m, x);
-    counter->Count(0);
+    auto res = mie::ComputeCoefficients(m, x);
+    counter->CountSolve();
     if (!res.ok()) return InvalidArgument(field, "Mie at " + Num(wl_nm) + " nm: " + res.status().message());
     const double area = kPi * r * r;
-    *out = {r, w, x, res->qsca * area, res->qabs * area, res->g};
+    const mie::MieResult q = res->result;
+    *out = {r, w, x, q.qsca * area, q.qabs * area, q.g,
+            std::make_shared<const mie::MieCoefficients>(std::move(*res))};
     return Status::Ok();
   };
 
-  std::vector<NodeOptics> nodes;
+  SizeQuadrature quad;
   if (p.size.kind == ParticleSize::Kind::kMonodisperse) {
     NodeOptics n;
     WEFT_RETURN_IF_ERROR(solve(p.size.radius_um, 1.0, &n));
-    nodes.push_back(n);
-    return nodes;
+    quad.nodes.push_back(std::move(n));
+    return quad;
   }
   const double s = std::log(p.size.sigma_g), mu = std::log(p.size.median_radius_um);
-  const double h = s / nodes_per_sigma;
-  const int j_min = -5 * nodes_per_sigma, j_floor = 5 * nodes_per_sigma;
-  const int j_cap = 60 * nodes_per_sigma;  // never reached for sigma_g <= 4 before x > 2e4
+  const double x_limit = 2e4 * (1 - 1e-12);
+  auto weight = [s](double t) { return std::exp(-0.5 * Sqr(t / s)); };
+  // Base level and range.
+  const double h0 = s / 4;
+  const int j_lo = -24;
+  std::vector<NodeOptics> level;  // ordered by t
   double ext_sum = 0;
-  for (int j = j_min; j <= j_cap; ++j) {
-    const double t = j * h;
-    const double w = std::exp(-0.5 * Sqr(t / s));
+  for (int j = j_lo;; ++j) {
+    const double t = j * h0;
+    if (k0 * std::exp(mu + t) > x_limit) {
+      // The Mie domain ends here: accept only if the geometric-optics tail (C ~ r^2) is negligible.
+      const double tail = 0.5 * std::erfc((t - 2 * s * s) / (s * std::sqrt(2.0)));
+      if (tail > 1e-7) {
+        return InvalidArgument(field + ".log_normal", "sizes up to x = 2e4 (the Mie range) miss " + Num(tail) +
+                                                          " of the extinction at " + Num(wl_nm) +
+                                                          " nm: the distribution is too wide or too large");
+      }
+      break;
+    }
     NodeOptics n;
-    WEFT_RETURN_IF_ERROR(solve(std::exp(mu + t), w, &n));
-    const double ext = w * (n.c_sca + n.c_abs);
-    nodes.push_back(n);
+    WEFT_RETURN_IF_ERROR(solve(std::exp(mu + t), weight(t), &n));
+    const double ext = n.w * (n.c_sca + n.c_abs);
     ext_sum += ext;
-    if (j >= j_floor && ext <= 1e-7 * ext_sum) break;
-    if (j == j_cap) return Internal("log-normal quadrature did not converge");
+    level.push_back(std::move(n));
+    if (j >= 24 && ext <= 1e-8 * ext_sum) break;
+    if (j > 4000) return Internal("log-normal range search did not end");
   }
-  double wsum = 0;
-  for (const auto& n : nodes) wsum += n.w;
-  for (auto& n : nodes) n.w /= wsum;
-  return nodes;
+  const double t0 = j_lo * h0;
+  // Trapezoid sums (the end nodes carry ~exp(-18) of the peak weight: equal weights are fine).
+  auto sums = [](const std::vector<NodeOptics>& v, double h, double out[4]) {
+    out[0] = out[1] = out[2] = out[3] = 0;
+    for (const auto& n : v) {
+      out[0] += h * n.w;
+      out[1] += h * n.w * n.c_sca;
+      out[2] += h * n.w * n.c_abs;
+      out[3] += h * n.w * n.c_sca * n.g;
+    }
+  };
+  // The phase function needs less: its C_sca-weighted average at probe angles (forward peak
+  // included) is tracked per level, and the first level where it changes by less than phase_tol
+  // (relative, floored at 1 % of isotropic) is the one the tabulation uses.
+  std::vector<double> probes;
+  for (int i = 0; i <= 16; ++i) probes.push_back(std::cos(kPi * i / 16));
+  for (double th : {0.003, 0.01, 0.03, 0.1}) probes.push_back(std::cos(th));
+  auto probe_phase = [&](const std::vector<NodeOptics>& v, size_t stride, std::vector<double>* out) {
+    out->assign(probes.size(), 0.0);
+    double c = 0;
+    for (size_t i = 0; i < v.size(); i += stride) {
+      const double w = v[i].w * v[i].c_sca;
+      if (w == 0) continue;
+      c += w;
+      for (size_t j = 0; j < probes.size(); ++j) (*out)[j] += w * v[i].coef->Phase(probes[j]);
+    }
+    if (c > 0) {
+      for (double& x : *out) x /= c;
+    }
+  };
+  std::vector<double> p_prev, p_cur;
+  probe_phase(level, 1, &p_prev);
+  int phase_level = -1;
+
+  double h = h0, prev[4], cur[4];
+  sums(level, h, prev);
+  constexpr int kMaxLevel = 10;
+  int lev = 1;
+  for (;; ++lev) {
+    if (lev > kMaxLevel) {
+      return ResourceExhausted(field + ".log_normal: the size average at " + Num(wl_nm) +
+                               " nm did not converge to " + Num(rel_tol) + " in " + std::to_string(kMaxLevel) +
+                               " halvings");
+    }
+    // Insert the midpoints.
+    std::vector<NodeOptics> next;
+    next.reserve(2 * level.size());
+    for (size_t i = 0; i < level.size(); ++i) {
+      if (i > 0) {
+        const double t = t0 + (2.0 * static_cast<double>(i) - 1.0) * (h / 2);
+        NodeOptics n;
+        WEFT_RETURN_IF_ERROR(solve(std::exp(mu + t), weight(t), &n));
+        next.push_back(std::move(n));
+      }
+      next.push_back(std::move(level[i]));
+    }
+    level.swap(next);
+    h /= 2;
+    sums(level, h, cur);
+    auto rel = [](double a, double b) { return b == 0 ? std::fabs(a) : std::fabs(a - b) / std::fabs(b); };
+    const bool converged = rel(prev[1], cur[1]) <= rel_tol && (cur[2] == 0 || rel(prev[2], cur[2]) <= rel_tol) &&
+                           (cur[1] == 0 || std::fabs(prev[3] / prev[1] - cur[3] / cur[1]) <= rel_tol);
+    std::copy(cur, cur + 4, prev);
+    if (phase_level < 0) {
+      probe_phase(level, 1, &p_cur);
+      double worst = 0;
+      for (size_t j = 0; j < probes.size(); ++j) {
+        worst = std::max(worst, std::fabs(p_cur[j] - p_prev[j]) / std::max(p_cur[j], 0.01 / kFourPi));
+      }
+      if (worst <= phase_tol && lev >= 2) phase_level = lev;
+      p_prev.swap(p_cur);
+    }
+    if (converged && phase_level >= 0 && lev >= 2) break;
+  }
+  // Normalised weights w_j h / sum(w h).
+  for (auto& n : level) n.w = n.w * h / cur[0];
+  quad.phase_stride = size_t{1} << (lev - phase_level);
+  quad.nodes = std::move(level);
+  return quad;
 }
 
 Status CheckSpectrumValue(double v, double wl, const std::string& field, bool strictly_positive) {
@@ -177,9 +272,9 @@ StatusOr<MediumOptics> ComputeMediumOptics(const MediumDescription& medium, cons
                                            const MediumComputeOptions& options) {
   const std::string& field = options.field;
   WEFT_RETURN_IF_ERROR(ValidateMedium(medium, field));
-  if (options.lognormal_nodes_per_sigma < 4) {
-    return InvalidArgument("lognormal_nodes_per_sigma",
-                           "must be >= 4, got " + std::to_string(options.lognormal_nodes_per_sigma));
+  if (!(options.lognormal_rel_tolerance >= 1e-10 && options.lognormal_rel_tolerance <= 1e-2)) {
+    return InvalidArgument("lognormal_rel_tolerance",
+                           "must be in [1e-10, 1e-2], got " + Num(options.lognormal_rel_tolerance));
   }
   std::vector<size_t> bands = options.bands;
   if (bands.empty()) {
@@ -231,8 +326,10 @@ StatusOr<MediumOptics> ComputeMediumOptics(const MediumDescription& medium, cons
         WEFT_RETURN_IF_ERROR(CheckSpectrumValue(np, wl, f + ".n", true));
         WEFT_RETURN_IF_ERROR(CheckSpectrumValue(kp, wl, f + ".k", false));
         const std::complex<double> m(np / nh, kp / nh);
-        auto nodes = SolveSizes(p, m, nh, wl, options.lognormal_nodes_per_sigma, f, &counter);
-        if (!nodes.ok()) return nodes.status();
+        auto quad = SolveSizes(p, m, nh, wl, options.lognormal_rel_tolerance,
+                               options.tabulation.tolerance, f, &counter);
+        if (!quad.ok()) return quad.status();
+        const std::vector<NodeOptics>* nodes = &quad->nodes;
         double c_sca = 0, c_abs = 0, g_num = 0, x_num = 0;
         for (const auto& n : *nodes) {
           c_sca += n.w * n.c_sca;
@@ -258,19 +355,23 @@ StatusOr<MediumOptics> ComputeMediumOptics(const MediumDescription& medium, cons
         band.populations.push_back(pb);
         if (!(pb.sigma_s > 0)) continue;  // m = 1: no scattering, no phase function
 
-        // The size-averaged Mie phase function, weighted by each node's C_sca.
-        std::vector<NodeOptics> scat;
-        for (const auto& n : *nodes) {
-          if (n.w * n.c_sca > 1e-8 * c_sca) scat.push_back(n);
+        // The size-averaged Mie phase function, weighted by each node's C_sca, on the nodes of the
+        // level where it converged.
+        std::vector<const NodeOptics*> scat;
+        double c_sca_phase = 0;
+        for (size_t j = 0; j < nodes->size(); j += quad->phase_stride) {
+          const NodeOptics& n = (*nodes)[j];
+          if (n.w * n.c_sca > 1e-9 * c_sca) {
+            scat.push_back(&n);
+            c_sca_phase += n.w * n.c_sca;
+          }
         }
         auto source = [&](const std::vector<double>& mus, std::vector<double>* values) -> Status {
           values->assign(mus.size(), 0.0);
-          for (const auto& n : scat) {
-            auto ang = mie::ComputeAngular(m, n.x, mus);
-            counter.Count(static_cast<long long>(mus.size()));
-            if (!ang.ok()) return ang.status();
-            const double w = n.w * n.c_sca / c_sca;
-            for (size_t j = 0; j < mus.size(); ++j) (*values)[j] += w * ang->phase[j];
+          for (const NodeOptics* n : scat) {
+            counter.CountAngles(static_cast<long long>(mus.size()));
+            const double w = n->w * n->c_sca / c_sca_phase;
+            for (size_t j = 0; j < mus.size(); ++j) (*values)[j] += w * n->coef->Phase(mus[j]);
           }
           return Status::Ok();
         };

@@ -96,8 +96,8 @@ struct BandOptics {
 };
 
 struct MediumStats {
-  long long mie_calls = 0;    // calls of the Mie solver (efficiency or angular), all bands
-  long long mie_angles = 0;   // angles at which Mie amplitudes were evaluated
+  long long mie_calls = 0;    // spheres solved by the Mie series (one per size node and band)
+  long long mie_angles = 0;   // (size node, angle) pairs at which a Mie phase function was evaluated
   int phase_tables = 0;       // tabulated phase functions built (one per population and band)
   std::string ToString() const;
 };
@@ -113,8 +113,9 @@ struct MediumComputeOptions {
   // solved (a 3-band job solves 3 bands' worth). Duplicates and out-of-range indices are errors.
   std::vector<size_t> bands;
   TabulationOptions tabulation;
-  // Log-normal quadrature: trapezoid nodes per ln(sigma_g) in ln r (see docs/medium.md); >= 4.
-  int lognormal_nodes_per_sigma = 12;
+  // Log-normal quadrature: the spacing in ln r is halved until C_sca, C_abs and g change by less
+  // than this between levels (docs/medium.md); in [1e-10, 1e-2].
+  double lognormal_rel_tolerance = 1e-6;
   std::string field = "medium";  // JSON path prefix used in error messages
 };
 

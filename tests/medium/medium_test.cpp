@@ -10,6 +10,7 @@
 
 #include "core/medium/medium.h"
 #include "core/medium/tabulated_phase.h"
+#include "core/mie/lognormal.h"
 #include "core/mie/mie.h"
 #include "tests/medium/phase_test_util.h"
 
@@ -127,13 +128,15 @@ TEST(Medium, LogNormalQuadratureConvergesAndNarrowLimitIsMonodisperse) {
   m.particles.push_back(p);
   const SpectralGrid grid = Grid({450, 650});
   MediumComputeOptions coarse, fine;
-  coarse.lognormal_nodes_per_sigma = 12;
-  fine.lognormal_nodes_per_sigma = 24;
+  coarse.lognormal_rel_tolerance = 1e-4;
+  fine.lognormal_rel_tolerance = 1e-8;
   const MediumOptics a = Compute(m, grid, coarse), b = Compute(m, grid, fine);
   for (size_t i = 0; i < 2; ++i) {
-    EXPECT_NEAR(a.bands[i].sigma_s, b.bands[i].sigma_s, 1e-5 * b.bands[i].sigma_s);
-    EXPECT_NEAR(a.bands[i].sigma_a, b.bands[i].sigma_a, 1e-5 * b.bands[i].sigma_a);
-    EXPECT_NEAR(a.bands[i].g, b.bands[i].g, 2e-4);
+    // The doubling's stopping rule (change between levels < tol) bounds the error by ~tol.
+    EXPECT_NEAR(a.bands[i].sigma_s, b.bands[i].sigma_s, 1e-4 * b.bands[i].sigma_s);
+    EXPECT_NEAR(a.bands[i].sigma_a, b.bands[i].sigma_a, 1e-4 * b.bands[i].sigma_a);
+    EXPECT_NEAR(a.bands[i].populations[0].g, b.bands[i].populations[0].g, 1e-4);
+    EXPECT_NEAR(a.bands[i].g, b.bands[i].g, 2e-4);  // plus each table's own 1e-4
   }
   // sigma_g -> 1: the distribution collapses onto the median radius.
   MediumDescription narrow = m, mono;
@@ -305,6 +308,43 @@ TEST(Medium, ValidationNamesTheField) {
   opt.field = "job.medium";
   EXPECT_EQ(ComputeMediumOptics(m, SpectralGrid(), opt).status().message(),
             "job.medium.particles[0].radius_um: must be > 0, got -1");
+}
+
+}  // namespace
+}  // namespace weft
+
+namespace weft {
+namespace {
+
+TEST(Medium, LogNormalAgreesWithTheMieModulesIndependentQuadrature) {
+  // core/mie's ComputeLogNormal (trapezoid with interval doubling to 1e-6, its own range rule) is
+  // an implementation independent of the medium's fixed-spacing quadrature.
+  struct Case {
+    double n, k, r_med, sigma_g, wl;
+  };
+  for (const Case& c : {Case{1.0, 0.0, 0.5, 1.5, 550}, Case{2.6, 0.0, 0.12, 1.4, 450},
+                        Case{1.6, 1e-3, 0.3, 1.6, 650}, Case{1.53, 0.0, 0.01, 1.8, 400}}) {
+    MediumDescription m;
+    ParticlePopulation p = Mono(c.n, c.k, 0.0, 1.0);
+    p.size.kind = ParticleSize::Kind::kLogNormal;
+    p.size.median_radius_um = c.r_med;
+    p.size.sigma_g = c.sigma_g;
+    m.particles.push_back(p);
+    const BandOptics b = Compute(m, Grid({c.wl})).bands[0];
+    mie::LogNormal dist;
+    dist.median_radius_um = c.r_med;
+    dist.geometric_sd = c.sigma_g;
+    const std::vector<double> mus{-0.5, 0.0, 0.5, 0.9};
+    auto ref = mie::ComputeLogNormal(dist, {c.n / m.host_index, c.k / m.host_index}, c.wl, m.host_index, mus);
+    ASSERT_TRUE(ref.ok()) << ref.status().ToString();
+    EXPECT_NEAR(b.sigma_s, ref->csca_um2, 1e-5 * ref->csca_um2) << c.n << " " << c.r_med;
+    EXPECT_NEAR(b.sigma_a, ref->cabs_um2, 1e-5 * ref->cabs_um2 + 1e-300) << c.n << " " << c.r_med;
+    EXPECT_NEAR(b.populations[0].g, ref->g, 1e-5) << c.n << " " << c.r_med;
+    EXPECT_NEAR(b.g, ref->g, 1e-4) << c.n << " " << c.r_med;  // the tabulated g
+    for (size_t j = 0; j < mus.size(); ++j) {
+      EXPECT_NEAR(b.phase->Eval(mus[j]), ref->phase[j], 1e-3 * ref->phase[j]) << "mu=" << mus[j];
+    }
+  }
 }
 
 }  // namespace
