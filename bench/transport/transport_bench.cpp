@@ -30,7 +30,8 @@ SlabSpec VanDeHulst(TransportMode mode) {
 }
 
 void BM_Tracer(benchmark::State& state) {
-  const SlabSpec spec = VanDeHulst(state.range(0) ? TransportMode::kAnalog : TransportMode::kWeighted);
+  const SlabSpec spec =
+      VanDeHulst(state.range(0) ? TransportMode::kAnalog : TransportMode::kWeighted);
   uint64_t batch = 0, events = 0;
   for (auto _ : state) {
     SlabTally tally;

@@ -51,7 +51,8 @@ int RunSlabCommand(const Args& args) {
       return BadInput(kName, "--theta: not used with --incidence diffuse");
     }
   } else {
-    return BadInput(kName, "--incidence: must be 'collimated' or 'diffuse', got '" + incidence + "'");
+    return BadInput(kName,
+                    "--incidence: must be 'collimated' or 'diffuse', got '" + incidence + "'");
   }
   const std::string mode = args.Get("mode");
   if (mode == "analog") {

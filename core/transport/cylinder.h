@@ -5,7 +5,8 @@
 // Index n_inside in the fibre, n_outside around it.
 //
 // Robustness (style.md item 12). Only the cross-section matters: with a = dx^2 + dy^2,
-// b = px dx + py dy, c = px^2 + py^2 - R^2, the ray meets the circle at t = (-b +- sqrt(b^2 - a c))/a.
+// b = px dx + py dy, c = px^2 + py^2 - R^2, the ray meets the circle at
+// t = (-b +- sqrt(b^2 - a c)) / a.
 //  * Exit (from inside or on the surface): always the larger root, computed in the form without
 //    cancellation for either sign of b. Which wall is meant is decided by the direction, not by
 //    an epsilon on t: heading inwards (b < 0) from the surface gives the full chord, heading

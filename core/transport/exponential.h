@@ -41,7 +41,8 @@ inline const ziggurat_internal::Tables& ExponentialTables() {
 inline double SampleExponential(Rng& rng, const ziggurat_internal::Tables& t) {
   const uint64_t bits = rng.NextU64();
   const int layer = static_cast<int>(bits & 0xff);
-  const double u = static_cast<double>(static_cast<int64_t>(bits >> 11)) * 0x1.0p-53;  // disjoint bits from the layer
+  // The top 53 bits (disjoint from the layer's 8); int64 -> double is one instruction.
+  const double u = static_cast<double>(static_cast<int64_t>(bits >> 11)) * 0x1.0p-53;
   if (u < t.ratio[layer]) return u * t.x[layer];
   return ziggurat_internal::SampleSlow(rng, layer, u * t.x[layer]);
 }

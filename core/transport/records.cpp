@@ -116,7 +116,8 @@ Status SlabGeometry::Validate(double thickness, double n_slab, double n_above, d
 
 std::string SlabGeometry::ToString() const {
   char buf[160];
-  std::snprintf(buf, sizeof buf, "SlabGeometry(thickness=%.17g n=%.17g n_above=%.17g n_below=%.17g)",
+  std::snprintf(buf, sizeof buf,
+                "SlabGeometry(thickness=%.17g n=%.17g n_above=%.17g n_below=%.17g)",
                 thickness_, n_, n_above_, n_below_);
   return buf;
 }

@@ -16,6 +16,8 @@
 //                  their standard errors include the correlation of the parts)
 // Identity per photon: r_specular + r_diffuse + t_unscattered + t_diffuse + absorbed + discarded
 // - roulette = 1 (exact up to rounding), so R + T + A = 1 holds by bookkeeping.
+// Thread safety: RunSlab and RunSlabBatch are pure functions of their arguments (RunSlab runs
+// spec.threads workers itself); call them from any thread.
 #pragma once
 
 #include <cstdint>

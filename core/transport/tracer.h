@@ -11,10 +11,10 @@
 //  2. the path leaves: move to the wall (re-projected), Fresnel for unpolarised light with
 //     eta = n_outside / n_inside: reflect with probability R (R = 1 under total internal
 //     reflection) and continue, or refract out: sink.OnExit, Fate::kExited.
-//  3. the path ends inside: an interaction (counted as an event). Analog: absorbed with P = sigma_a / sigma_t
-//     (sink.OnAbsorb(w), Fate::kAbsorbed). Weighted: sink.OnAbsorb(w (1 - albedo)), w *= albedo,
-//     then Russian roulette below the threshold (sink.OnRoulette(delta) with delta = -w for a
-//     kill, (boost - 1) w for a survivor: E[delta] = 0).
+//  3. the path ends inside: an interaction (counted as an event). Analog: absorbed with P =
+//    sigma_a / sigma_t (sink.OnAbsorb(w), Fate::kAbsorbed). Weighted: sink.OnAbsorb(w (1 -
+//    albedo)), w *= albedo, then Russian roulette below the threshold (sink.OnRoulette(delta) with
+//    delta = -w for a kill, (boost - 1) w for a survivor: E[delta] = 0).
 //  4. scattering: cos theta from the phase function, azimuth uniform (direction.h). A photon that
 //     would exceed max_scatterings ends here instead (sink.OnDiscard, Fate::kScatterCap).
 // Termination: analog photons end by absorption or exit (absorption probability per event >= 1 -

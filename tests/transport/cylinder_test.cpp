@@ -34,7 +34,8 @@ Vec3 StressDirection(Rng& rng, const Vec3& n, int kind) {
   if (kind == 1) {
     const double eps = std::pow(10.0, -1 - 14 * rng.Uniform());  // 1e-1 .. 1e-15 off the axis
     const double phi = kTwoPi * rng.Uniform();
-    return Normalize(Vec3{eps * std::cos(phi), eps * std::sin(phi), rng.Uniform() < 0.5 ? 1.0 : -1.0});
+    const double along = rng.Uniform() < 0.5 ? 1.0 : -1.0;
+    return Normalize(Vec3{eps * std::cos(phi), eps * std::sin(phi), along});
   }
   // Nearly tangent to the wall: mostly along the tangent, a tiny normal part of either sign.
   const Vec3 tangent = Normalize(Cross(Vec3{0, 0, 1}, n));

@@ -11,7 +11,8 @@ namespace weft {
 namespace {
 
 TEST(Ziggurat, BaseEdgeMatchesMarsagliaTsang) {
-  // Marsaglia & Tsang 2000, J. Stat. Softw. 5(8), the 256-layer exponential: r = 7.69711747013104972.
+  // Marsaglia & Tsang 2000, J. Stat. Softw. 5(8), the 256-layer exponential:
+  // r = 7.69711747013104972.
   EXPECT_NEAR(ziggurat_internal::GetTables().r, 7.69711747013104972, 1e-12);
 }
 

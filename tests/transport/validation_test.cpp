@@ -88,7 +88,8 @@ TEST(HFunctionReference, SatisfiesItsMomentIdentityAndTheConservativeTable) {
     EXPECT_NEAR(h.Moment(0), 2 / a * (1 - std::sqrt(1 - a)), 1e-9) << a;
   }
   // Conservative case: H(1) = 2.9078 (Chandrasekhar 1960, Radiative Transfer, ch. V, the table
-  // of H(mu) for isotropic conservative scattering; 4 decimals). The iteration converges slowly at a = 1; a = 1 - 1e-10 changes H(1) by < 1e-4.
+  // of H(mu) for isotropic conservative scattering; 4 decimals). The iteration converges slowly
+  // at a = 1; a = 1 - 1e-10 changes H(1) by < 1e-4.
   const HFunction h1(1 - 1e-10, 200);
   EXPECT_NEAR(h1(1.0), 2.9078, 2e-4);
 }
