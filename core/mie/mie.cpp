@@ -23,8 +23,9 @@ using Complex = std::complex<double>;
 
 constexpr double kMaxX = 2e4;
 constexpr double kMaxMx = 2e7;
-// Terms beyond Wiscombe's count that may be added while they still matter: 8 + x^(1/3).
-constexpr int kExtraTerms = 8;
+// Terms beyond Wiscombe's count that may be added while they still matter: 4 + 2 x^(1/3)
+// (at x = 2e4 the rule below needs about 16 more; capping there changes results by < 4e-11).
+constexpr int kExtraTerms = 4;
 // Stop (at n >= Wiscombe's count) once a term's share of the first-order sum
 // sum (2n+1)(|a_n| + |b_n|) (the scale of S(0) and Q_ext; L1 norms of the complex values)
 // falls below this: the truncation error is then below double rounding.
@@ -75,26 +76,51 @@ inline double Reciprocal(double w) { return 1.0 / w; }
 inline Complex Reciprocal(Complex w) { return std::conj(w) * (1.0 / std::norm(w)); }
 
 // R_n(z) = D_n(z) - (n+1)/z, the part of the log-derivative that remains after its leading
-// small-z term, by the downward recurrence R_{n-1} = -z / (2n + 1 + z R_n) (which is BH eq. 4.89,
+// small-z term, by the downward recurrence R_{n-1} = -z / (2n + 1 + z R_n) (BH eq. 4.89,
 // D_{n-1} = n/z - 1/(D_n + n/z), rewritten; stable downwards for all z). Keeping R instead of D
 // lets the numerators of a_n, b_n cancel their O(1/x) terms analytically when x is small.
-// Started two orders above `hi` from the continued fraction: subtracting (n+1)/z there costs
-// relative accuracy when |z| << n, but each downward step damps that error by |z/(2n)|^2.
-// Fills out[n] = R_n(z) for n = lo..hi (entries below lo are left 0).
+//
+// The start value R_N (N = hi + 2):
+//  - if rho = |z| / 2N < 0.35: the same recurrence run down from R = 0 at N + depth. That is the
+//    continued fraction R_N = -z/(2N+3 - z^2/(2N+5 - ...)) evaluated backwards; each level
+//    damps the neglected tail by at most rho^2, so depth = ln(1e-17) / (2 ln rho) (<= 19) levels
+//    leave it below 1e-17. Cheaper than Lentz when the orders are well above |z|.
+//  - otherwise Lentz's continued fraction for D_N minus (N+1)/z (|z| >~ N: no cancellation).
 template <typename T>
-void RemainderLogDerivatives(T z, int lo, int hi, std::vector<T>* out) {
-  out->assign(hi + 1, T(0.0));
+T RemainderStart(T z, int start) {
+  const double rho = std::sqrt(std::norm(z)) / (2.0 * start);
+  if (rho < 0.35) {
+    const int depth = rho > 0 ? static_cast<int>(std::ceil(std::log(1e-17) / (2 * std::log(rho)))) : 1;
+    T r = T(0.0);
+    for (int n = start + depth; n > start; --n) r = -z * Reciprocal(static_cast<double>(2 * n + 1) + z * r);
+    return r;
+  }
+  return LogDerivativeCF(start, z) - static_cast<double>(start + 1) / z;
+}
+
+// Both remainders, R_n(mx) for n = 0..hi and R_n(x) for n = lo_x..hi (lo_x > hi: none), in one
+// loop: the two downward recurrences are independent chains of divisions, and interleaving them
+// lets the second run in the latency of the first.
+void RemainderPair(Complex z, double x, int lo_x, int hi, std::vector<Complex>* rm, std::vector<double>* rx) {
+  rm->assign(hi + 1, Complex(0.0));
+  rx->assign(hi + 1, 0.0);
   const int start = hi + 2;
-  T r = LogDerivativeCF(start, z) - static_cast<double>(start + 1) / z;
-  auto step = [&](int n) {
-    T den = static_cast<double>(2 * n + 1) + z * r;
-    if (den == T(0.0)) den = T(1e-300);  // an exact pole: keep the recurrence finite
+  const bool real = lo_x <= hi;
+  Complex r = RemainderStart(z, start);
+  double q = real ? RemainderStart(x, start) : 0.0;
+  for (int n = start; n > 0; --n) {
+    Complex den = static_cast<double>(2 * n + 1) + z * r;
+    if (den == Complex(0.0)) den = Complex(1e-300);  // an exact pole: keep the recurrence finite
     r = -z * Reciprocal(den);
-  };
-  for (int n = start; n > hi + 1; --n) step(n);
-  for (int n = hi + 1; n > lo; --n) {
-    step(n);
-    (*out)[n - 1] = r;
+    if (real && n > lo_x) {
+      double dq = static_cast<double>(2 * n + 1) + x * q;
+      if (dq == 0.0) dq = 1e-300;
+      q = -x / dq;
+    }
+    if (n - 1 <= hi) {
+      (*rm)[n - 1] = r;
+      if (real && n > lo_x) (*rx)[n - 1] = q;
+    }
   }
 }
 
@@ -103,17 +129,17 @@ MieCoefficients Series(Complex m, double x) {
   MieCoefficients out;
   out.x = x;
   const int n_w = WiscombeTerms(x);
-  const int n_max = n_w + kExtraTerms + static_cast<int>(std::ceil(std::cbrt(x)));
+  const int n_max = n_w + kExtraTerms + 2 * static_cast<int>(std::ceil(std::cbrt(x)));
 
   // R_n(mx) and R_n(x), n = 0..n_max (R_n(x) only where n > x).
   const Complex z = m * x;
   // Scratch reused between calls on the same thread (no allocation per evaluation).
   thread_local std::vector<Complex> rm;
   thread_local std::vector<double> rx;
-  RemainderLogDerivatives(z, 0, n_max, &rm);
+
   // Orders n >= n_ratio (n > x) take psi_n from the ratio form and the rearranged numerators.
   const int n_ratio = static_cast<int>(std::floor(x)) + 1;
-  if (n_ratio <= n_max) RemainderLogDerivatives(x, n_ratio, n_max, &rx);
+  RemainderPair(z, x, n_ratio, n_max, &rm, &rx);
   // 1 - m^2, formed as (1 - m)(1 + m) so that it keeps its digits when m is near 1.
   const Complex one_minus_m2 = (1.0 - m) * (1.0 + m);
 
@@ -164,8 +190,10 @@ MieCoefficients Series(Complex m, double x) {
       pa = psi * ((n + 1.0) * one_minus_m2 * inv_m * inv_m / x + rm[n] * inv_m - rx[n]);
       pb = psi * (m * rm[n] - rx[n]);
     }
-    const Complex den_a = pa + Complex(0.0, 1.0) * (ua * eta - eta_prev);
-    const Complex den_b = pb + Complex(0.0, 1.0) * (ub * eta - eta_prev);
+    // den = P + i Q with Q = u eta_n - eta_{n-1}.
+    const Complex qa = ua * eta - eta_prev, qb = ub * eta - eta_prev;
+    const Complex den_a(pa.real() - qa.imag(), pa.imag() + qa.real());
+    const Complex den_b(pb.real() - qb.imag(), pb.imag() + qb.real());
     // 1/|den|^2 serves both a_n = P conj(den) / |den|^2 and the absorption term. |den| grows
     // like eta_n n/x at small x; the loop ends long before |den|^2 could overflow, but if it
     // ever did, fall back to the scaled complex division (and a zero absorption term).

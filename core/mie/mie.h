@@ -15,8 +15,8 @@
 //    = 4 |S1(pi)|^2 / x^2 (Bohren & Huffman 1983, eq. 4.82).
 //
 // Algorithms (details and reasons in docs/mie.md and mie.cpp): Wiscombe's (1980) term count,
-// extended until the terms fall below 1e-17 of the largest; D_n(mx) by downward recurrence started
-// with Lentz's (1976) continued fraction at the top order; psi_n(x) upward where n <= x and by the
+// extended until a term is below 1e-16 of the first-order sum; D_n(mx) by downward recurrence
+// started with Lentz's (1976) continued fraction at the top order; psi_n(x) upward where n <= x and by the
 // stable ratio psi_n = psi_{n-1} / (D_n(x) + n/x) where n > x (no small-x cancellation); chi_n
 // upward; Q_abs from the Wronskian form Re a_n - |a_n|^2 = -Im(D_n(mx)/m) / |denominator|^2, so
 // Q_abs is exactly 0 for k = 0 and keeps its relative accuracy for small k; Q_ext = Q_sca + Q_abs.
