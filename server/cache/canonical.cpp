@@ -13,6 +13,7 @@ namespace weft::server {
 struct CanonicalEncoder::Node {
   char tag = 'r';
   int64_t i = 0;
+  uint64_t u = 0;
   double d = 0.0;
   std::string s;
   // Record fields by name (std::map keeps bytewise order of std::string) or list elements.
@@ -37,6 +38,7 @@ void Encode(const CanonicalEncoder::Node& n, std::string& out) {
   out.push_back(n.tag);
   switch (n.tag) {
     case 'i': PutU64(out, static_cast<uint64_t>(n.i)); break;
+    case 'u': PutU64(out, n.u); break;
     case 'b': out.push_back(n.i ? 1 : 0); break;
     case 'd': PutU64(out, std::bit_cast<uint64_t>(n.d)); break;
     case 's': PutString(out, n.s); break;
@@ -58,6 +60,7 @@ void Debug(const CanonicalEncoder::Node& n, int depth, std::string& out) {
   char buf[64];
   switch (n.tag) {
     case 'i': out += std::to_string(n.i); break;
+    case 'u': out += std::to_string(n.u) + "u"; break;
     case 'b': out += n.i ? "true" : "false"; break;
     case 'd': std::snprintf(buf, sizeof buf, "%.17g", n.d); out += buf; break;
     case 's': out += '"' + n.s + '"'; break;
@@ -142,6 +145,11 @@ CanonicalEncoder::Node* CanonicalEncoder::Add(std::string_view name, char tag) {
 
 CanonicalEncoder& CanonicalEncoder::Int(std::string_view name, int64_t value) {
   if (Node* n = Add(name, 'i')) n->i = value;
+  return *this;
+}
+
+CanonicalEncoder& CanonicalEncoder::Uint(std::string_view name, uint64_t value) {
+  if (Node* n = Add(name, 'u')) n->u = value;
   return *this;
 }
 

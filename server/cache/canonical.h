@@ -11,6 +11,7 @@
 //
 // Encoding (version "WEFTCANON1"): the header, the model version, then the root record.
 //   int    'i' + 8 bytes big-endian two's complement
+//   uint   'u' + 8 bytes big-endian (seeds and other uint64 fields; a distinct tag from int)
 //   bool   'b' + 1 byte (0 or 1)
 //   double 'd' + 8 bytes big-endian IEEE-754 bits. NaN and -0.0 are rejected (InvalidArgument
 //          naming the field): NaN has many bit patterns and -0.0 == 0.0 compares equal, so either
@@ -53,6 +54,7 @@ class CanonicalEncoder {
   CanonicalEncoder& operator=(const CanonicalEncoder&) = delete;
 
   CanonicalEncoder& Int(std::string_view name, int64_t value);
+  CanonicalEncoder& Uint(std::string_view name, uint64_t value);
   CanonicalEncoder& Bool(std::string_view name, bool value);
   CanonicalEncoder& Double(std::string_view name, double value);
   CanonicalEncoder& String(std::string_view name, std::string_view value);

@@ -44,17 +44,18 @@ std::string Str(const std::string& s) { return U64(s.size()) + s; }
 // format described in canonical.h.
 TEST(Canonical, BytesFollowTheDocumentedFormat) {
   CanonicalEncoder enc("m1");
-  enc.Int("n", -2).Double("d", 1.5).Bool("b", true).String("s", "hi");
+  enc.Int("n", -2).Double("d", 1.5).Bool("b", true).String("s", "hi").Uint("u", 0xFFFFFFFFFFFFFFFFULL);
   enc.BeginList("l").Int("", 7).BeginRecord("").Double("x", 0.0).End().End();
   auto bytes = enc.Finish();
   ASSERT_TRUE(bytes.ok()) << bytes.status().ToString();
-  std::string expected = "WEFTCANON1" + Str("m1") + "r" + U64(5);
-  // Fields in bytewise name order: b, d, l, n, s.
+  std::string expected = "WEFTCANON1" + Str("m1") + "r" + U64(6);
+  // Fields in bytewise name order: b, d, l, n, s, u.
   expected += Str("b") + "b" + std::string(1, '\1');
   expected += Str("d") + "d" + U64(0x3FF8000000000000ULL);  // 1.5
   expected += Str("l") + "l" + U64(2) + "i" + U64(7) + "r" + U64(1) + Str("x") + "d" + U64(0);
   expected += Str("n") + "i" + U64(static_cast<uint64_t>(int64_t{-2}));
   expected += Str("s") + "s" + Str("hi");
+  expected += Str("u") + "u" + U64(0xFFFFFFFFFFFFFFFFULL);
   EXPECT_EQ(*bytes, expected);
   auto key = enc.CacheKey();
   ASSERT_TRUE(key.ok());
@@ -101,6 +102,7 @@ TEST(Canonical, DifferentContentGivesDifferentKeys) {
   EXPECT_NE(key([](auto& e) { e.String("a", "bc"); }), key([](auto& e) { e.String("ab", "c"); }));
   // Types are tagged: an int and a double with the same bits differ; so do empty list and record.
   EXPECT_NE(key([](auto& e) { e.Int("x", 0); }), key([](auto& e) { e.Double("x", 0.0); }));
+  EXPECT_NE(key([](auto& e) { e.Int("x", -1); }), key([](auto& e) { e.Uint("x", ~uint64_t{0}); }));
   EXPECT_NE(key([](auto& e) { e.BeginList("x").End(); }), key([](auto& e) { e.BeginRecord("x").End(); }));
   // Nesting matters.
   EXPECT_NE(key([](auto& e) { e.BeginRecord("a").Int("b", 1).End(); }), key([](auto& e) { e.Int("b", 1); }));
