@@ -1,6 +1,7 @@
 weft_test(medium_phase_test SOURCES phase_test.cpp LIBS weft_medium)
 weft_test(medium_tabulated_phase_test SOURCES tabulated_phase_test.cpp LIBS weft_medium)
 weft_test(medium_test SOURCES medium_test.cpp LIBS weft_medium)
+weft_test(medium_mie_phase_test SOURCES mie_phase_test.cpp LIBS weft_medium)
 # proto/convert and the CLI (built only where the proto library and the weft binary exist).
 if(TARGET weft_spec)
   weft_test(medium_convert_test SOURCES convert_test.cpp LIBS weft_spec)
