@@ -367,9 +367,14 @@ StatusOr<MieAngular> ComputeAngular(std::complex<double> m, double x, const std:
   out.result = c->result;
   out.amplitudes.reserve(mus.size());
   out.phase.reserve(mus.size());
+  // p from the amplitudes just computed (one angular sum per mu instead of two), except in the
+  // m -> 1 limit where the amplitudes are zero and the shape lives in the coefficients.
+  const bool direct = c->amplitude_scale == 1 && c->result.qsca > 0;
+  const double inv_norm = direct ? 1.0 / (kTwoPi * x * x * c->result.qsca) : 0.0;
   for (double mu : mus) {
-    out.amplitudes.push_back(c->AmplitudesAt(mu));
-    out.phase.push_back(c->Phase(mu));
+    const Amplitudes a = c->AmplitudesAt(mu);
+    out.amplitudes.push_back(a);
+    out.phase.push_back(direct ? (std::norm(a.s1) + std::norm(a.s2)) * inv_norm : c->Phase(mu));
   }
   return out;
 }

@@ -415,7 +415,7 @@ TEST(MieInvariants, ComputeAngularMatchesCoefficients) {
   for (size_t i = 0; i < mus.size(); ++i) {
     EXPECT_EQ(ang->amplitudes[i].s1, co.AmplitudesAt(mus[i]).s1);
     EXPECT_EQ(ang->amplitudes[i].s2, co.AmplitudesAt(mus[i]).s2);
-    EXPECT_EQ(ang->phase[i], co.Phase(mus[i]));
+    EXPECT_TRUE(RelNear(ang->phase[i], co.Phase(mus[i]), 1e-13));
     const double s = std::norm(ang->amplitudes[i].s1) + std::norm(ang->amplitudes[i].s2);
     EXPECT_TRUE(RelNear(ang->phase[i], s / (kTwoPi * 5.2128 * 5.2128 * ang->result.qsca), 1e-12));
   }
