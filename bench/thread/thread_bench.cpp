@@ -1,6 +1,6 @@
 // Thread-engine benchmarks (bench/README.md, section "thread"):
-//  - CottonThread/threads:N: the example (examples/cotton-thread.json), all 33 bands, 10-degree
-//    grid, a fixed photon budget on N threads: wall time, photons/s, energy-weighted error, and the
+//  - CottonThread/N/M: the example (examples/cotton-thread.json), all 33 bands, 10-degree
+//    grid, a fixed photon budget on N threads, M forced exits per collision (0: plain walk): wall time, photons/s, energy-weighted error, and the
 //    time a 3 % table would need by error ~ 1/sqrt(time) (seconds_to_3pct).
 //  - Estimator/beam|vsf: both estimators on the same medium (the example's 550 nm band), 30-degree
 //    output grid, equal photons: cost at equal error = time x error^2 (lower is better).
@@ -50,14 +50,15 @@ void Report(benchmark::State& state, const weft::thread::ThreadResult& r) {
 void BM_CottonThread(benchmark::State& state) {
   ThreadJob job = CottonJob();
   job.threads = static_cast<int>(state.range(0));
-  job.accuracy.photons = static_cast<uint64_t>(400000 * Scale());
+  job.forced_exits = static_cast<int>(state.range(1));
+  job.accuracy.photons = static_cast<uint64_t>((job.forced_exits ? 100000 : 400000) * Scale());
   for (auto _ : state) {
     auto r = weft::thread::RunThreadJob(job);
     if (!r.ok()) state.SkipWithError(r.status().ToString().c_str());
     else Report(state, *r);
   }
 }
-BENCHMARK(BM_CottonThread)->Arg(1)->Arg(2)->Iterations(1)->Unit(benchmark::kSecond)->UseRealTime();
+BENCHMARK(BM_CottonThread)->Args({1, 0})->Args({2, 0})->Args({1, 2})->Args({2, 2})->Iterations(1)->Unit(benchmark::kSecond)->UseRealTime();
 
 void BM_Estimator(benchmark::State& state) {
   ThreadJob job = CottonJob({550});

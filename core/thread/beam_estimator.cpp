@@ -11,6 +11,7 @@
 // (restricted to the inclinations that reach the selected cells), which makes X = pi P_domain w
 // constant: every photon counts the same.
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 
 #include "core/base/math.h"
@@ -81,8 +82,6 @@ std::vector<Interval> AlphaDomain(const BrdfGrid& g, const std::vector<uint8_t>&
 }
 
 struct BeamBatch {
-  std::vector<uint32_t> bins;   // cell index (incident bin * outgoing bins + outgoing bin)
-  std::vector<double> weights;  // K per record
   std::vector<double> frac;     // [(alpha_bin * K + band) * 9 + quantity]
   std::vector<uint64_t> frac_n; // photons per alpha bin
   std::vector<double> cross;    // [((ai * n_cross + ao) * K + band) * 2 + {sum, sum of squares}]
@@ -132,13 +131,48 @@ StatusOr<VolumeRun> RunBeam(const ThreadJob& job, const ThreadModel& model,
     return std::min(per_batch, (left + S - 1) / S);
   };
 
+  // Folding: the four images of a cell (phi_in, phi_out) -> (-phi_in, -phi_out) (y -> -y),
+  // (pi - phi_in, pi - phi_out) (axis reversal) and their product. For phi axes of n equal bins from
+  // 0 (n even) a bin j maps to n-1-j, (n/2-1-j) mod n and (j+n/2) mod n; every orbit has 4 cells.
+  const size_t npi = g.phi_in.bins(), npo = g.phi_out.bins(), nto = g.theta_out.bins();
+  auto image = [&](size_t ib, size_t ob, int im) {
+    const size_t ti = ib / npi, pi = ib % npi, to = ob / npo, po = ob % npo;
+    auto map = [](size_t j, size_t n, int m) -> size_t {
+      switch (m) {
+        case 1: return n - 1 - j;
+        case 2: return (n / 2 + n - 1 - j) % n;
+        case 3: return (j + n / 2) % n;
+        default: return j;
+      }
+    };
+    return (ti * npi + map(pi, npi, im)) * n_out + to * npo + map(po, npo, im);
+  };
+  auto Canonical = [&](size_t ib, size_t ob) {
+    size_t c = image(ib, ob, 0);
+    for (int im = 1; im < 4; ++im) c = std::min(c, image(ib, ob, im));
+    return c;
+  };
+  (void)nto;
+  // A tally counts if any cell of its orbit is selected.
+  std::vector<uint8_t> cell_selected(n_in * n_out, 0);
+  for (size_t ib = 0; ib < n_in; ++ib) {
+    for (size_t ob = 0; ob < n_out; ++ob) {
+      const size_t c = fold ? Canonical(ib, ob) : ib * n_out + ob;
+      if (selected[ib]) cell_selected[c] = 1;
+    }
+  }
+  // The table's sums in fixed point (see the tally below): 2^-28 and 2^-24 resolution.
+  constexpr double kQ1 = 268435456.0, kQ2 = 16777216.0;
+  std::vector<long long> S1(n_in * n_out * K, 0), S2(n_in * n_out * K, 0);
   auto work = [&](int task, uint64_t round) {
     BeamBatch out;
     out.frac.assign(n_alpha * K * 9, 0.0);
     out.frac_n.assign(n_alpha, 0);
     out.cross.assign(n_cross * n_cross * K * 2, 0.0);
     Rng rng(job.seed, task_offset + static_cast<uint64_t>(task), round);
-    std::vector<double> scratch(4 * K), absorbed(K);
+    std::vector<double> scratch(6 * K), absorbed(K), pr(K), pt(K), pcross(n_cross * K), acc(K);
+    std::vector<uint32_t> rec_cell, order_buf;
+    std::vector<double> rec_w;
     const uint64_t count = BatchPhotons(round);
     for (uint64_t p = 0; p < count; ++p) {
       out.photons++;
@@ -158,57 +192,71 @@ StatusOr<VolumeRun> RunBeam(const ThreadJob& job, const ThreadModel& model,
       const double F = cos_i > 0 ? FresnelDielectric(cos_i, n_h) : 1.0;
       const size_t ab = std::min(n_alpha - 1, static_cast<size_t>(std::min(alpha, kPi - alpha) / (0.5 * kPi) * n_alpha));
       std::fill(absorbed.begin(), absorbed.end(), 0.0);
-      double exit_psi = 0;
-      bool exited = false;
-      const double* exit_w = nullptr;
+      std::fill(pr.begin(), pr.end(), 0.0);
+      std::fill(pt.begin(), pt.end(), 0.0);
+      std::fill(pcross.begin(), pcross.end(), 0.0);
+      rec_cell.clear();
+      rec_w.clear();
+      const size_t ai = cross_bin(alpha);
       Vec3 d;
       if (cos_i > 0 && F < 1.0 && Refract(wi, n, n_h, &d)) {
         tracer.Trace(x0, b, Normalize(d), 1.0 - F, rng, scratch.data(), absorbed.data(), &out.counters,
                      [&](double psi, const Vec3& wo, const double* w, int) {
-                       exited = true;
-                       exit_psi = psi;
-                       exit_w = w;
+                       const bool lit = std::cos(psi) > 0;
+                       for (size_t bnd = 0; bnd < K; ++bnd) (lit ? pr : pt)[bnd] += w[bnd];
                        // Inclination cross-section (no folding: it is the reciprocity check).
-                       {
-                         const size_t ai = cross_bin(alpha), ao = cross_bin(std::acos(Clamp(wo.z, -1.0, 1.0)));
-                         double* q = &out.cross[(ai * n_cross + ao) * K * 2];
-                         for (size_t bnd = 0; bnd < K; ++bnd) {
-                           q[2 * bnd] += w[bnd];
-                           q[2 * bnd + 1] += w[bnd] * w[bnd];
-                         }
-                       }
-                       // Tally into the table: wi and wo in B's frame, plus mirror images.
+                       const size_t ao = cross_bin(std::acos(Clamp(wo.z, -1.0, 1.0)));
+                       for (size_t bnd = 0; bnd < K; ++bnd) pcross[ao * K + bnd] += w[bnd];
+                       // Tally into the table: wi and wo in B's frame. With folding, into the
+                       // canonical cell of the exit's orbit under the cylinder's symmetries (the
+                       // orbit's four cells share the tally at the end).
                        const Frame fb = SurfaceFrame(psi);
                        const Vec3 wib(ca, sa * std::sin(psi), sa * std::cos(psi));
                        const Vec3 wob = fb.ToLocal(wo);
-                       uint32_t cells[4];
-                       int counts[4];
-                       int nc = 0;
-                       const int images = fold ? 4 : 1;
-                       for (int im = 0; im < images; ++im) {
-                         const double sx = (im & 2) ? -1.0 : 1.0, sy = (im & 1) ? -1.0 : 1.0;
-                         const int ib = IncidentBin(g, Vec3(sx * wib.x, sy * wib.y, wib.z));
-                         const int ob = OutgoingBin(g, Vec3(sx * wob.x, sy * wob.y, wob.z));
-                         if (ib < 0 || ob < 0 || !selected[static_cast<size_t>(ib)]) continue;
-                         const uint32_t c = static_cast<uint32_t>(static_cast<size_t>(ib) * n_out + static_cast<size_t>(ob));
-                         int k = 0;
-                         while (k < nc && cells[k] != c) ++k;
-                         if (k == nc) { cells[nc] = c; counts[nc] = 0; ++nc; }
-                         counts[k]++;
-                       }
-                       for (int k = 0; k < nc; ++k) {
-                         out.bins.push_back(cells[k]);
-                         const double s = X * counts[k] / images;
-                         for (size_t bnd = 0; bnd < K; ++bnd) out.weights.push_back(s * w[bnd]);
-                       }
-                     });
+                       const int ib = IncidentBin(g, wib), ob = OutgoingBin(g, wob);
+                       if (ib < 0 || ob < 0) return;
+                       const size_t c = fold ? Canonical(static_cast<size_t>(ib), static_cast<size_t>(ob))
+                                             : static_cast<size_t>(ib) * n_out + static_cast<size_t>(ob);
+                       if (!cell_selected[c]) return;
+                       rec_cell.push_back(static_cast<uint32_t>(c));
+                       for (size_t bnd = 0; bnd < K; ++bnd) rec_w.push_back(X * w[bnd]);
+                     },
+                     job.forced_exits);
+      }
+      // This photon's tallies, merged per cell (so the sums of squares are per photon), added to
+      // the shared table in fixed point: integer sums are associative, so the result does not
+      // depend on the order in which workers add.
+      order_buf.resize(rec_cell.size());
+      for (size_t i = 0; i < order_buf.size(); ++i) order_buf[i] = static_cast<uint32_t>(i);
+      std::sort(order_buf.begin(), order_buf.end(),
+                [&](uint32_t x, uint32_t y) { return rec_cell[x] < rec_cell[y]; });
+      for (size_t i = 0; i < order_buf.size();) {
+        const uint32_t c = rec_cell[order_buf[i]];
+        std::fill(acc.begin(), acc.end(), 0.0);
+        for (; i < order_buf.size() && rec_cell[order_buf[i]] == c; ++i) {
+          const double* w = &rec_w[static_cast<size_t>(order_buf[i]) * K];
+          for (size_t bnd = 0; bnd < K; ++bnd) acc[bnd] += w[bnd];
+        }
+        for (size_t bnd = 0; bnd < K; ++bnd) {
+          if (acc[bnd] == 0) continue;
+          const size_t idx = static_cast<size_t>(c) * K + bnd;
+          std::atomic_ref<long long>(S1[idx]).fetch_add(std::llround(acc[bnd] * kQ1), std::memory_order_relaxed);
+          std::atomic_ref<long long>(S2[idx]).fetch_add(std::llround(acc[bnd] * acc[bnd] * kQ2),
+                                                        std::memory_order_relaxed);
+        }
+      }
+      for (size_t ao = 0; ao < n_cross; ++ao) {
+        double* q = &out.cross[(ai * n_cross + ao) * K * 2];
+        for (size_t bnd = 0; bnd < K; ++bnd) {
+          const double v = pcross[ao * K + bnd];
+          q[2 * bnd] += v;
+          q[2 * bnd + 1] += v * v;
+        }
       }
       // Fractions of this photon's power.
       out.frac_n[ab]++;
-      const bool lit = exited && std::cos(exit_psi) > 0;
       for (size_t bnd = 0; bnd < K; ++bnd) {
-        const double we = exited ? exit_w[bnd] : 0.0;
-        const double r = F + (lit ? we : 0.0), t = (exited && !lit) ? we : 0.0;
+        const double r = F + pr[bnd], t = pt[bnd];
         const double a = 1.0 - r - t, at = absorbed[bnd];
         double* q = &out.frac[(ab * K + bnd) * 9];
         q[0] += r; q[1] += r * r; q[2] += t; q[3] += t * t; q[4] += a; q[5] += a * a;
@@ -219,20 +267,10 @@ StatusOr<VolumeRun> RunBeam(const ThreadJob& job, const ThreadModel& model,
   };
 
   VolumeRun run;
-  std::vector<double> S1(n_in * n_out * K, 0.0), S2(n_in * n_out * K, 0.0);
   std::vector<double> frac(n_alpha * K * 9, 0.0);
   std::vector<uint64_t> frac_n(n_alpha, 0);
   std::vector<double> cross(n_cross * n_cross * K * 2, 0.0);
   auto merge = [&](BeamBatch&& b) {
-    for (size_t r = 0; r < b.bins.size(); ++r) {
-      double* s1 = &S1[static_cast<size_t>(b.bins[r]) * K];
-      double* s2 = &S2[static_cast<size_t>(b.bins[r]) * K];
-      const double* w = &b.weights[r * K];
-      for (size_t k = 0; k < K; ++k) {
-        s1[k] += w[k];
-        s2[k] += w[k] * w[k];
-      }
-    }
     for (size_t i = 0; i < frac.size(); ++i) frac[i] += b.frac[i];
     for (size_t i = 0; i < n_alpha; ++i) frac_n[i] += b.frac_n[i];
     for (size_t i = 0; i < cross.size(); ++i) cross[i] += b.cross[i];
@@ -254,11 +292,16 @@ StatusOr<VolumeRun> RunBeam(const ThreadJob& job, const ThreadModel& model,
     run.value.assign(S1.size(), 0.0);
     run.se.assign(S1.size(), 0.0);
     for (size_t c = 0; c < n_in * n_out; ++c) {
+      const size_t src = fold ? Canonical(c / n_out, c % n_out) : c;
+      // Folded: each of the orbit's four cells gets a quarter of every photon's tally.
+      const double f1 = fold ? 0.25 : 1.0, f2 = f1 * f1;
+      if (!selected[c / n_out]) continue;
       for (size_t k = 0; k < K; ++k) {
-        const size_t i = c * K + k;
-        if (S1[i] == 0) continue;
-        run.value[i] = S1[i] / N * norm[c];
-        const double var = std::max(0.0, S2[i] - S1[i] * S1[i] / N) / (N * (N - 1));
+        const size_t i = c * K + k, is = src * K + k;
+        if (S1[is] == 0) continue;
+        const double s1 = f1 * static_cast<double>(S1[is]) / kQ1, s2 = f2 * static_cast<double>(S2[is]) / kQ2;
+        run.value[i] = s1 / N * norm[c];
+        const double var = std::max(0.0, s2 - s1 * s1 / N) / (N * (N - 1));
         run.se[i] = std::sqrt(var) * norm[c];
       }
     }

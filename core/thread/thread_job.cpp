@@ -29,6 +29,17 @@ Status ThreadJob::Validate() const {
   if (photons_per_batch < 16 || photons_per_batch > (1 << 20))
     return InvalidArgument("photons_per_batch", "must be in [16, 2^20]");
   if (strata < 1 || strata > 4096) return InvalidArgument("strata", "must be in [1, 4096]");
+  if (fold_symmetries) {
+    for (const BrdfAxis* a : {&grid.phi_in, &grid.phi_out}) {
+      const size_t n = a->bins();
+      bool ok = n % 2 == 0 && std::abs(a->lo()) < 1e-12;
+      for (size_t i = 0; ok && i <= n; ++i) ok = std::abs(a->edges()[i] - kTwoPi * i / n) < 1e-9;
+      if (!ok) return InvalidArgument("fold_symmetries", "needs phi axes of an even number of equal bins from 0");
+    }
+  }
+  if (forced_exits < 0 || forced_exits > 64) return InvalidArgument("forced_exits", "must be in [0, 64]");
+  if (forced_exits > 0 && estimator != Estimator::kBeam)
+    return InvalidArgument("forced_exits", "only the beam estimator supports forced exits");
   if (loop_subsamples < 1 || loop_subsamples > 16)
     return InvalidArgument("loop_subsamples", "must be in [1, 16]");
   if (grid.incident_bins() * grid.outgoing_bins() >= (1ull << 32))

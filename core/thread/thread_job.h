@@ -79,6 +79,8 @@ struct ThreadJob {
   int vsf_theta_bins = 0, vsf_phi_bins = 0, vsf_psi_bins = 0;
   int loop_subsamples = 1;         // kVsf: s x s directions per output incident cell in the loop
   bool fold_symmetries = true;     // tally the cylinder's mirror images of every exit (4-fold)
+  // kBeam: forced exits per collision (tracer.h; 0 = off, every photon tallies its one real exit).
+  int forced_exits = 0;
   std::function<void(const ThreadProgress&)> progress;  // between rounds, calling thread
   const std::atomic<bool>* cancel = nullptr;            // polled between rounds
 

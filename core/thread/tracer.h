@@ -23,6 +23,16 @@
 // straight path (and its wall reflections) to the exit: it returns scattering orders 0 and 1 only,
 // and counters.collisions_after_first stays 0.
 //
+// Forced exits (next-event estimation towards the wall, forced_exits = M > 0): at every collision
+// M extra directions are drawn from the hero's phase function and each is followed straight to the
+// wall, where its refracted part leaves with weight
+//     a_b albedo_b r'_b e^{-sigma_t,b t} (1 - F) / (M mean_k r'_k),   r'_k = r_k p_k(mu) / p_h(mu),
+// i.e. the same balance heuristic with the exit segment evaluated instead of sampled. The real walk
+// then does not tally an exit through the first wall hit after a collision (that path class is
+// what the forced exits estimate); exits after an internal reflection, and unscattered ones, are
+// tallied as before. Unbiased (every path class is estimated once), with M tallies per collision
+// instead of ~1 per photon. on_exit is then called many times per photon.
+//
 // Thread safety: a ThreadTracer is immutable; Trace may run concurrently with per-call Rng,
 // scratch and counters.
 #pragma once
@@ -74,14 +84,15 @@ class ThreadTracer {
 
   // Traces a photon just refracted into the thread at wall point (px, py) with inward unit
   // direction d, carrying weight w0 (the Fresnel transmittance of the entry) in every band.
-  // on_exit(psi, wo, w, order) is called at most once, at the refraction out: psi the exit point's
+  // on_exit(psi, wo, w, order) is called at each tallied exit (at most once if forced_exits = 0,
+  // at the refraction out): psi the exit point's
   // angular position in [0, 2 pi), wo the outgoing world direction, w[0..K) the band weights (already
   // times w0), order the number of scatterings. absorbed[0..K) accumulates the weight absorbed
   // (the same MIS weights); it is an independent estimate of A used to check the bookkeeping.
-  // scratch must hold 4 K doubles.
+  // scratch must hold 6 K doubles.
   template <class OnExit>
   void Trace(double px, double py, Vec3 d, double w0, Rng& rng, double* scratch, double* absorbed,
-             TraceCounters* counters, OnExit&& on_exit) const;
+             TraceCounters* counters, OnExit&& on_exit, int forced_exits = 0) const;
 
  private:
   double radius_ = 1, n_host_ = 1;
@@ -95,12 +106,16 @@ class ThreadTracer {
 
 template <class OnExit>
 void ThreadTracer::Trace(double px, double py, Vec3 d, double w0, Rng& rng, double* scratch,
-                         double* absorbed, TraceCounters* counters, OnExit&& on_exit) const {
+                         double* absorbed, TraceCounters* counters, OnExit&& on_exit,
+                         int forced_exits) const {
   const size_t K = bands();
   double* r = scratch;          // p_k / p_h (up to a common factor)
   double* a = scratch + K;      // albedo_b^n, roulette boosts, single-scattering attenuation
   double* ph = scratch + 2 * K; // phase densities at the sampled angle
   double* w = scratch + 3 * K;  // exit weights
+  double* rf = scratch + 4 * K; // forced exits: ratios with the forced direction's phase
+  double* phf = scratch + 5 * K;
+  bool direct = false;          // no wall reflection since the last collision (forced exits only)
   const size_t hero = K == 1 ? 0 : rng.UniformInt(static_cast<uint32_t>(K));
   const double st_h = sigma_t_[hero];
   for (size_t k = 0; k < K; ++k) {
@@ -158,6 +173,42 @@ void ThreadTracer::Trace(double px, double py, Vec3 d, double w0, Rng& rng, doub
         const double inv = 1.0 / ph[hero];
         for (size_t k = 0; k < K; ++k) r[k] *= ph[k] * inv;
       }
+      // Forced exits from this collision (before the albedo is applied to a, see the header).
+      for (int m = 0; m < forced_exits; ++m) {
+        const double fmu = phase_.Sample(hero, rng.Uniform());
+        const double fphi = 2.0 * 3.14159265358979323846 * rng.Uniform();
+        const double fs = std::sqrt(std::max(0.0, 1.0 - fmu * fmu));
+        const Frame ff = Frame::FromNormal(d);
+        const Vec3 fd = Normalize(ff.FromLocal(Vec3(fs * std::cos(fphi), fs * std::sin(fphi), fmu)));
+        const double ft = DistanceToWall(px, py, fd, radius_);
+        if (!std::isfinite(ft)) continue;
+        double qx = px + ft * fd.x, qy = py + ft * fd.y;
+        ProjectToWall(&qx, &qy, radius_);
+        const Vec3 fn(qx / radius_, qy / radius_, 0.0);
+        const double fF = FresnelDielectric(std::abs(Dot(fd, fn)), inv_eta);
+        Vec3 fwo;
+        if (fF >= 1.0 || !Refract(-fd, -fn, inv_eta, &fwo)) continue;
+        double fm = 0;
+        if (!phase_.identical()) {
+          phase_.EvalAll(fmu, phf);
+          const double inv = 1.0 / phf[hero];
+          for (size_t k = 0; k < K; ++k) {
+            rf[k] = r[k] * phf[k] * inv;
+            fm += rf[k];
+          }
+        } else {
+          for (size_t k = 0; k < K; ++k) {
+            rf[k] = r[k];
+            fm += rf[k];
+          }
+        }
+        const double scale = (1.0 - fF) * static_cast<double>(K) / (fm * forced_exits);
+        for (size_t k = 0; k < K; ++k) w[k] = a[k] * albedo_[k] * rf[k] * std::exp(-sigma_t_[k] * ft) * scale;
+        counters->exits++;
+        counters->max_order = std::max(counters->max_order, order + 1);
+        on_exit(AngleOf(qx, qy), Normalize(fwo), static_cast<const double*>(w), order + 1);
+      }
+      direct = forced_exits > 0;
       for (size_t k = 0; k < K; ++k) a[k] *= albedo_[k];
       const double sin_t = std::sqrt(std::max(0.0, 1.0 - mu * mu));
       const Frame f = Frame::FromNormal(d);
@@ -193,9 +244,11 @@ void ThreadTracer::Trace(double px, double py, Vec3 d, double w0, Rng& rng, doub
     Vec3 wo;
     if (rng.Uniform() < F || !Refract(-d, -n, inv_eta, &wo)) {
       d = Normalize(d - n * (2.0 * cos_in));
+      direct = false;
       if (frozen && !roulette()) return;
       continue;
     }
+    if (direct) return;  // estimated by the forced exits of the last collision
     const double inv_m = 1.0 / mean_r();
     for (size_t k = 0; k < K; ++k) w[k] = a[k] * r[k] * inv_m;
     counters->exits++;

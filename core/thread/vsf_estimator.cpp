@@ -83,7 +83,7 @@ StatusOr<VolumeRun> RunVsf(const ThreadJob& job, const ThreadModel& model,
   auto work = [&](int task, uint64_t round) {
     VsfBatch out;
     Rng rng(job.seed, task_offset + static_cast<uint64_t>(task), round);
-    std::vector<double> scratch(4 * K), absorbed(K);
+    std::vector<double> scratch(6 * K), absorbed(K);
     const int ti = task / nap, pi = task % nap;
     const double c0 = std::cos(a_theta.edges()[ti]), c1 = std::cos(a_theta.edges()[ti + 1]);
     const double p0 = a_phi.edges()[pi], p1 = a_phi.edges()[pi + 1];

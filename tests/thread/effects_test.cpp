@@ -76,9 +76,11 @@ TEST(ThreadEffects, IncidentListFillsOnlyThoseCellsAndTracesFewerInclinations) {
 }
 
 TEST(ThreadDeterminism, OneAndTwoThreadsBitIdentical) {
-  for (Estimator e : {Estimator::kBeam, Estimator::kVsf}) {
+  for (int variant = 0; variant < 3; ++variant) {
+    const Estimator e = variant == 1 ? Estimator::kVsf : Estimator::kBeam;
     ThreadJob job = SmallJob();
     job.estimator = e;
+    job.forced_exits = variant == 2 ? 2 : 0;
     job.accuracy.photons = e == Estimator::kBeam ? 20000 : 24 * 512 * 2;
     job.threads = 1;
     auto a = RunThreadJob(job);

@@ -53,6 +53,22 @@ TEST(ThreadEnergy, NonAbsorbingSharedBandsWithinError) {
   }
 }
 
+TEST(ThreadEnergy, NonAbsorbingWithForcedExitsWithinError) {
+  // Forced exits replace the walk's direct exits by expected values: R + T = 1 only on average.
+  ThreadModel m;
+  m.radius_um = 40;
+  m.bands = {HgBand(450, 0.2, 0, 0.8), HgBand(650, 0.05, 0, 0.2)};
+  ThreadJob job = BeamJob(m, 30000);
+  job.forced_exits = 2;
+  auto r = RunThreadJob(job);
+  ASSERT_TRUE(r.ok()) << r.status().ToString();
+  for (const FractionRow& f : r->fractions) {
+    ASSERT_GT(f.absorbed_se, 0.0);
+    EXPECT_LT(std::abs(1.0 - f.reflected - f.transmitted), 4 * f.absorbed_se)
+        << f.alpha_lo_deg << " deg, " << f.wavelength_nm << " nm: R=" << f.reflected << " T=" << f.transmitted;
+  }
+}
+
 TEST(ThreadEnergy, AbsorbedByBookkeepingMatchesTallyWithinError) {
   // A = 1 - R - T (bookkeeping) against the absorption tallied at collisions: two estimators of
   // the same quantity; 4 sigma of the (conservatively) combined error.

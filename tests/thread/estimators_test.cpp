@@ -100,5 +100,36 @@ TEST(ThreadEstimators, SharedSpectralPathsAreUnbiased) {
   }
 }
 
+TEST(ThreadEstimators, ForcedExitsAreUnbiased) {
+  // Next-event estimation towards the wall (tracer.h) against the plain walk, same medium, shared
+  // spectral paths over two bands.
+  ThreadJob job;
+  job.model.radius_um = 40;
+  job.model.bands = {HgBand(450, 0.12, 0.02, 0.8), HgBand(650, 0.04, 0.002, 0.3)};
+  job.grid = BrdfGrid::ThreadGrid(3, 12);
+  job.effects.surface = false;
+  job.seed = 55;
+  job.threads = 2;
+  job.accuracy.photons = 800'000;
+  auto plain = RunThreadJob(job);
+  ASSERT_TRUE(plain.ok()) << plain.status().ToString();
+  job.forced_exits = 2;
+  job.seed = 56;
+  job.accuracy.photons = 200'000;
+  auto forced = RunThreadJob(job);
+  ASSERT_TRUE(forced.ok()) << forced.status().ToString();
+  ExpectAgreement(Compare(forced->volume, forced->volume_se, plain->volume, plain->volume_se, 0.2),
+                  "forced exits vs plain walk");
+  for (size_t i = 0; i < plain->fractions.size(); ++i) {
+    const FractionRow &a = forced->fractions[i], &b = plain->fractions[i];
+    EXPECT_LT(std::abs(a.reflected - b.reflected), 4 * std::hypot(a.reflected_se, b.reflected_se))
+        << a.alpha_lo_deg << " " << a.wavelength_nm;
+    EXPECT_LT(std::abs(a.transmitted - b.transmitted), 4 * std::hypot(a.transmitted_se, b.transmitted_se))
+        << a.alpha_lo_deg << " " << a.wavelength_nm;
+  }
+  std::printf("plain: %.1f s error %.4f; forced: %.1f s error %.4f\n", plain->seconds, plain->volume_error,
+              forced->seconds, forced->volume_error);
+}
+
 }  // namespace
 }  // namespace weft::thread
