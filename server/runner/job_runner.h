@@ -1,0 +1,89 @@
+// JobRunner: the physics-facing part of weftd. It turns a JobSpec into a plan of tasks, runs one
+// task, and merges the tasks' tallies into the result blobs. The service around it (queue, store,
+// cache, API) knows nothing about threads or fabrics; one runner per kind of job (the thread
+// runner now; the fabric runner joins with the fabric engine).
+//
+// Determinism contract (what makes resume-after-crash bit-identical): RunTask(i) is a pure
+// function of (spec, i) whatever the worker, machine load or number of workers; its tally is an
+// opaque byte string that Finalize reads back exactly; Finalize merges tallies in task order.
+// So a job whose tasks ran in any order, some before a crash and some after, gives the same bytes.
+//
+// Thread safety: a PreparedJob is immutable after Prepare; RunTask may be called concurrently for
+// different (or equal) indices from any thread; Finalize too.
+#pragma once
+
+#include <atomic>
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "core/base/status.h"
+#include "weft/v1/job.pb.h"
+
+namespace weft::server {
+
+struct RunnerOptions {
+  // Photons per task (a few seconds of one core each): progress granularity, cancel latency and
+  // what a crash can lose. Part of the cache key, since it fixes the task's random streams.
+  uint64_t photons_per_task = 262144;
+};
+
+struct TaskOutcome {
+  std::string tally;      // opaque; Finalize's input
+  uint64_t photons = 0;   // photons traced by this task
+  double error = 0;       // this task's own energy-weighted relative error (0: unknown)
+  double seconds = 0;
+};
+
+// Progress inside a running task: photons traced so far by it.
+using TaskProgressFn = std::function<void(uint64_t photons_done)>;
+
+struct JobOutputs {
+  std::string exr;        // the BRDF table, OpenEXR (docs/format.md)
+  std::string summary;    // summary.json (docs/api.md); deterministic bytes
+  uint64_t photons = 0;   // photons behind the result
+  double error = 0;       // energy-weighted relative error of the volume part
+};
+
+class PreparedJob {
+ public:
+  virtual ~PreparedJob() = default;
+  // SHA-256 hex of the canonical encoding of everything that affects the result (defaults filled
+  // in, units normalised) plus the model version.
+  virtual const std::string& cache_key() const = 0;
+  virtual int32_t task_count() const = 0;
+  virtual uint64_t photons_planned() const = 0;
+  // Runs task `index` in [0, task_count). `should_stop` is polled between photon rounds (well
+  // under a second apart); when it returns true the task returns Cancelled and its work is lost.
+  // `progress` (optional) is called from the calling thread between rounds.
+  virtual StatusOr<TaskOutcome> RunTask(int32_t index, const std::function<bool()>& should_stop,
+                                        const TaskProgressFn& progress) const = 0;
+  // The combined error of finished tasks' errors (for progress), 0 if none known.
+  virtual double CombinedError(const std::vector<double>& task_errors) const = 0;
+  // REQUIRES tallies.size() == task_count(), tallies[i] from RunTask(i) (empty: the task was
+  // skipped because the job's target error or time budget had been met).
+  virtual StatusOr<JobOutputs> Finalize(const std::vector<std::string>& tallies) const = 0;
+};
+
+class JobRunner {
+ public:
+  virtual ~JobRunner() = default;
+  // Validates the spec (InvalidArgument naming the field by its path, prefixed "spec.") and
+  // prepares it (medium optics, grids). Cost: milliseconds (Mie tables of the bands asked for).
+  virtual StatusOr<std::shared_ptr<const PreparedJob>> Prepare(const weft::v1::JobSpec& spec) const = 0;
+};
+
+// The thread-job runner (core/thread through proto/convert).
+std::unique_ptr<JobRunner> MakeThreadJobRunner(RunnerOptions options = {});
+
+// Runs every task of `job` in order in this process and finalises: the in-process reference a
+// service result must equal bit for bit (tests, benchmarks). Threads: tasks run on `threads`
+// threads concurrently; the result does not depend on it.
+StatusOr<JobOutputs> RunJobInProcess(const PreparedJob& job, int threads = 1);
+
+// The model version that is part of every cache key: a new engine never serves an old result.
+inline constexpr char kServiceModelVersion[] = "weft 0.1.0 thread-engine 1; weftd tasks 1";
+
+}  // namespace weft::server

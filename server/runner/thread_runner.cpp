@@ -1,0 +1,331 @@
+// The thread-job runner: a job of P photons becomes ceil(P / photons_per_task) tasks; task i is
+// RunThreadJob of the job with budget min(photons_per_task, what is left), the surface part off
+// (it is deterministic: Finalize computes it once) and its own random streams (seed of task 0 =
+// the job's seed, so a one-task job is exactly the in-process engine's run; task i > 0 uses a
+// seed mixed from (seed, i)). Finalize merges the tallies in task order (thread_tally.h).
+#include <google/protobuf/util/json_util.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <thread>
+
+#include "core/base/rng.h"
+#include "core/io/exr_brdf.h"
+#include "core/io/json_text.h"
+#include "core/thread/estimators.h"
+#include "proto/convert/thread_convert.h"
+#include "server/cache/canonical.h"
+#include "server/runner/job_runner.h"
+#include "server/runner/thread_tally.h"
+
+namespace weft::server {
+namespace {
+
+std::string Num(double v) { return std::isfinite(v) ? json_text::Number(v) : "null"; }
+
+uint64_t TaskSeed(uint64_t seed, int32_t index) {
+  return index == 0 ? seed : Mix64(seed ^ Mix64(0x7461736b00000000ULL + static_cast<uint64_t>(index)));
+}
+
+// Prefixes a convert error's field path with "spec." (the path within SubmitJobRequest).
+Status SpecError(const Status& s) {
+  if (s.code() != StatusCode::kInvalidArgument) return s;
+  return Status(s.code(), "spec." + s.message());
+}
+
+void EncodeAxis(CanonicalEncoder& e, const char* name, const BrdfAxis& a) {
+  e.BeginList(name);
+  for (double x : a.edges()) e.Double("", x == 0 ? 0.0 : x);
+  e.End();
+}
+
+class ThreadPreparedJob final : public PreparedJob {
+ public:
+  ThreadPreparedJob(weft::v1::JobSpec spec, convert::ConvertedThreadJob conv, RunnerOptions opt)
+      : spec_(std::move(spec)), conv_(std::move(conv)), opt_(opt) {
+    const uint64_t P = conv_.job.accuracy.photons;
+    const uint64_t per = std::max<uint64_t>(16, opt_.photons_per_task);
+    task_count_ = static_cast<int32_t>(std::min<uint64_t>((P + per - 1) / per, kMaxTasks));
+    per_task_ = (P + task_count_ - 1) / task_count_;
+    if (per_task_ < 16) per_task_ = 16;
+  }
+
+  Status Init() {
+    const thread::ThreadJob& j = conv_.job;
+    const BrdfGrid& g = j.grid;
+    // Incident cells the job selects (as RunThreadJob does).
+    std::vector<int64_t> cells;
+    for (const Vec3& w : j.effects.incident_directions) {
+      const int ib = thread::internal::IncidentBin(g, w);
+      if (ib >= 0) cells.push_back(ib);
+    }
+    std::sort(cells.begin(), cells.end());
+    cells.erase(std::unique(cells.begin(), cells.end()), cells.end());
+
+    CanonicalEncoder e(kServiceModelVersion);
+    e.String("kind", "thread");
+    e.BeginRecord("model");
+    e.Double("radius_um", j.model.radius_um).Double("n_host", j.model.n_host);
+    e.BeginRecord("surface")
+        .Int("distribution", static_cast<int64_t>(j.model.surface.model))
+        .Double("roughness", j.model.surface.roughness)
+        .Double("index", j.model.surface.index)
+        .End();
+    e.BeginList("bands");
+    for (const thread::ThreadBand& b : j.model.bands) {
+      e.BeginRecord("").Double("wavelength_nm", b.wavelength_nm).Double("sigma_s", b.sigma_s + 0.0)
+          .Double("sigma_a", b.sigma_a + 0.0);
+      if (b.phase) {
+        // The phase function as the tracer sees it: its description, mean cosine and density on
+        // 129 cosines (the tabulated forms have no other public view).
+        e.BeginRecord("phase").String("description", b.phase->ToString())
+            .Double("mean_cosine", b.phase->MeanCosine() + 0.0);
+        e.BeginList("density");
+        for (int k = 0; k <= 128; ++k) e.Double("", b.phase->Eval(-1.0 + k / 64.0) + 0.0);
+        e.End().End();
+      }
+      e.End();
+    }
+    e.End().End();
+    e.BeginRecord("grid");
+    EncodeAxis(e, "theta_in", g.theta_in);
+    EncodeAxis(e, "phi_in", g.phi_in);
+    EncodeAxis(e, "theta_out", g.theta_out);
+    EncodeAxis(e, "phi_out", g.phi_out);
+    e.End();
+    e.BeginRecord("effects").Bool("surface", j.effects.surface).Int("volume", static_cast<int64_t>(j.effects.volume));
+    e.BeginList("incident_cells");
+    for (int64_t c : cells) e.Int("", c);
+    e.End().End();
+    e.BeginRecord("accuracy")
+        .Int("photons", static_cast<int64_t>(j.accuracy.photons))
+        .Double("target_error", j.accuracy.target_error + 0.0)
+        .Double("time_budget_s", j.accuracy.time_budget_s + 0.0)
+        .End();
+    e.Int("seed", static_cast<int64_t>(j.seed));
+    e.Int("estimator", static_cast<int64_t>(j.estimator)).Int("spectral", static_cast<int64_t>(j.spectral));
+    e.BeginRecord("engine")
+        .Int("photons_per_batch", j.photons_per_batch).Int("strata", j.strata)
+        .Int("vsf_theta_bins", j.vsf_theta_bins).Int("vsf_phi_bins", j.vsf_phi_bins)
+        .Int("vsf_psi_bins", j.vsf_psi_bins).Int("loop_subsamples", j.loop_subsamples)
+        .Bool("fold_symmetries", j.fold_symmetries)
+        .Int("photons_per_task", static_cast<int64_t>(per_task_))
+        .End();
+    auto key = e.CacheKey();
+    if (!key.ok()) return SpecError(key.status());
+    key_ = *key;
+    return Status::Ok();
+  }
+
+  const std::string& cache_key() const override { return key_; }
+  int32_t task_count() const override { return task_count_; }
+  uint64_t photons_planned() const override { return conv_.job.accuracy.photons; }
+
+  StatusOr<TaskOutcome> RunTask(int32_t index, const std::function<bool()>& should_stop,
+                                const TaskProgressFn& progress) const override {
+    if (index < 0 || index >= task_count_) return InvalidArgument("index", "no such task");
+    thread::ThreadJob job = conv_.job;
+    const uint64_t P = job.accuracy.photons;
+    const uint64_t begin = static_cast<uint64_t>(index) * per_task_;
+    job.accuracy.photons = std::max<uint64_t>(16, std::min<uint64_t>(per_task_, P - std::min(P, begin)));
+    job.accuracy.target_error = 0;   // the job-level target and budget are the service's (job_runner.h)
+    job.accuracy.time_budget_s = 0;
+    job.effects.surface = false;     // computed once in Finalize
+    job.seed = TaskSeed(conv_.job.seed, index);
+    job.threads = 1;
+    std::atomic<bool> stop{false};
+    job.cancel = &stop;
+    job.progress = [&](const thread::ThreadProgress& p) {
+      if (should_stop && should_stop()) stop.store(true);
+      if (progress) progress(p.photons_done);
+    };
+    const auto t0 = std::chrono::steady_clock::now();
+    auto r = thread::RunThreadJob(job);
+    if (!r.ok()) return r.status();
+    TaskOutcome out;
+    out.photons = r->photons_launched;
+    out.error = r->volume_error;
+    out.tally = EncodeThreadTally(ThreadTally::FromResult(*r));
+    out.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    return out;
+  }
+
+  double CombinedError(const std::vector<double>& errs) const override {
+    double inv = 0;
+    for (double e : errs)
+      if (e > 0) inv += 1.0 / (e * e);
+    return inv > 0 ? 1.0 / std::sqrt(inv) : 0.0;
+  }
+
+  StatusOr<JobOutputs> Finalize(const std::vector<std::string>& tallies) const override {
+    if (static_cast<int32_t>(tallies.size()) != task_count_)
+      return Internal("Finalize: " + std::to_string(tallies.size()) + " tallies for " +
+                      std::to_string(task_count_) + " tasks");
+    std::vector<ThreadTally> ts;
+    for (const std::string& b : tallies) {
+      if (b.empty()) continue;  // skipped (target error or time budget met)
+      auto t = DecodeThreadTally(b);
+      if (!t.ok()) return t.status();
+      ts.push_back(std::move(t).value());
+    }
+    if (ts.empty()) return Internal("Finalize: every task was skipped");
+    auto m = MergeThreadTallies(ts);
+    if (!m.ok()) return m.status();
+    const thread::ThreadJob& job = conv_.job;
+    thread::ThreadResult res;
+    res.grid = job.grid;
+    for (const auto& b : job.model.bands) res.wavelengths_nm.push_back(b.wavelength_nm);
+    const size_t K = res.wavelengths_nm.size();
+    const size_t n_in = job.grid.incident_bins(), n_out = job.grid.outgoing_bins();
+    res.incident_selected = m->incident_selected;
+    res.surface.assign(n_in * n_out, 0.0);
+    if (job.effects.surface) res.surface = thread::SurfaceTable(job.grid, job.model.surface, 2);
+    for (size_t ib = 0; ib < n_in && ib < res.incident_selected.size(); ++ib)
+      if (!res.incident_selected[ib])
+        std::fill(res.surface.begin() + ib * n_out, res.surface.begin() + (ib + 1) * n_out, 0.0);
+    res.volume = std::move(m->volume);
+    res.volume_se = std::move(m->volume_se);
+    res.cross_section = std::move(m->cross);
+    res.cross_section_se = std::move(m->cross_se);
+    res.fractions = std::move(m->fractions);
+    res.alpha_bins = m->alpha_bins;
+    res.counters = m->counters;
+    res.photons_launched = m->photons;
+    res.volume_error = ts.size() == 1 ? ts[0].volume_error
+                                      : thread::EnergyWeightedError(job.grid, K, res.volume, res.volume_se, nullptr);
+    res.total_error = thread::EnergyWeightedError(job.grid, K, res.volume, res.volume_se, &res.surface);
+
+    BrdfMetadata meta;
+    std::string json;
+    google::protobuf::util::JsonPrintOptions jo;
+    jo.preserve_proto_field_names = true;
+    (void)google::protobuf::util::MessageToJsonString(spec_, &json, jo);
+    meta.job_spec_json = json;
+    meta.model_version = std::string(kServiceModelVersion) + " (estimator " + thread::EstimatorName(job.estimator) + ")";
+    auto table = res.ToTable(meta);
+    if (!table.ok()) return table.status();
+    // WriteBrdfExr writes files; go through a private temporary file.
+    const std::string path = (std::filesystem::temp_directory_path() /
+                              ("weftd-" + std::to_string(::getpid()) + "-" + std::to_string(NextTemp()) + ".exr"))
+                                 .string();
+    WEFT_RETURN_IF_ERROR(WriteBrdfExr(*table, path));
+    std::ifstream in(path, std::ios::binary);
+    std::ostringstream buf;
+    buf << in.rdbuf();
+    std::error_code ec;
+    std::filesystem::remove(path, ec);
+    if (!in.good() && !in.eof()) return Status(StatusCode::kUnavailable, "reading back " + path);
+    JobOutputs out;
+    out.exr = buf.str();
+    out.summary = Summary(res);
+    out.photons = res.photons_launched;
+    out.error = res.volume_error;
+    return out;
+  }
+
+ private:
+  static constexpr uint64_t kMaxTasks = 100000;
+  static uint64_t NextTemp() {
+    static std::atomic<uint64_t> n{0};
+    return n.fetch_add(1);
+  }
+
+  // Deterministic summary (no wall times: those are in the Job resource and the logs).
+  std::string Summary(const thread::ThreadResult& r) const {
+    const thread::ThreadJob& job = conv_.job;
+    std::ostringstream s;
+    s << "{\n  \"format\": \"weft-thread-summary\",\n  \"version\": 1,\n";
+    s << "  \"convention\": \"beam-normalised, thread frame x=tangent z=normal\",\n";
+    s << "  \"model_version\": \"" << kServiceModelVersion << "\",\n";
+    s << "  \"cache_key\": \"" << key_ << "\",\n";
+    s << "  \"estimator\": \"" << thread::EstimatorName(job.estimator) << "\",\n";
+    s << "  \"spectral_sampling\": \"" << (job.spectral == thread::SpectralMode::kShared ? "shared" : "independent")
+      << "\",\n";
+    s << "  \"photons\": " << r.photons_launched << ",\n  \"tasks\": " << task_count_ << ",\n";
+    s << "  \"energy_weighted_rel_error\": {\"volume\": " << Num(r.volume_error) << ", \"total\": "
+      << Num(r.total_error) << "},\n";
+    const auto& c = r.counters;
+    s << "  \"counters\": {\"photons_traced\": " << c.photons << ", \"collisions\": " << c.collisions
+      << ", \"collisions_after_first\": " << c.collisions_after_first << ", \"wall_hits\": " << c.wall_hits
+      << ", \"exits\": " << c.exits << ", \"roulette_kills\": " << c.roulette_kills
+      << ", \"step_limit\": " << c.step_limit << ", \"max_order\": " << c.max_order << "},\n";
+    s << "  \"wavelengths_nm\": " << json_text::DoubleArray(r.wavelengths_nm) << ",\n";
+    s << "  \"fractions\": [";
+    const size_t K = r.bands();
+    for (int a = 0; a < (r.fractions.empty() ? 0 : r.alpha_bins); ++a) {
+      const auto& f0 = r.fractions[a * K];
+      s << (a ? "," : "") << "\n    {\"alpha_deg\": [" << Num(f0.alpha_lo_deg) << ", " << Num(f0.alpha_hi_deg)
+        << "], \"photons\": " << f0.photons << ", \"bands\": [";
+      for (size_t k = 0; k < K; ++k) {
+        const auto& f = r.fractions[a * K + k];
+        s << (k ? "," : "") << "\n      {\"wavelength_nm\": " << Num(f.wavelength_nm)
+          << ", \"reflected\": " << Num(f.reflected) << ", \"reflected_se\": " << Num(f.reflected_se)
+          << ", \"reflected_specular\": " << Num(f.reflected_specular)
+          << ", \"transmitted\": " << Num(f.transmitted) << ", \"transmitted_se\": " << Num(f.transmitted_se)
+          << ", \"absorbed\": " << Num(f.absorbed) << ", \"absorbed_se\": " << Num(f.absorbed_se) << "}";
+      }
+      s << "]}";
+    }
+    s << "\n  ]\n}\n";
+    return s.str();
+  }
+
+  weft::v1::JobSpec spec_;
+  convert::ConvertedThreadJob conv_;
+  RunnerOptions opt_;
+  int32_t task_count_ = 1;
+  uint64_t per_task_ = 0;
+  std::string key_;
+};
+
+class ThreadJobRunner final : public JobRunner {
+ public:
+  explicit ThreadJobRunner(RunnerOptions o) : opt_(o) {}
+  StatusOr<std::shared_ptr<const PreparedJob>> Prepare(const weft::v1::JobSpec& spec) const override {
+    if (!spec.has_thread()) return InvalidArgument("spec.thread", "required");
+    auto conv = convert::ThreadJobFromProto(spec);
+    if (!conv.ok()) return SpecError(conv.status());
+    auto job = std::make_shared<ThreadPreparedJob>(spec, std::move(conv).value(), opt_);
+    WEFT_RETURN_IF_ERROR(job->Init());
+    return std::shared_ptr<const PreparedJob>(std::move(job));
+  }
+
+ private:
+  RunnerOptions opt_;
+};
+
+}  // namespace
+
+std::unique_ptr<JobRunner> MakeThreadJobRunner(RunnerOptions options) {
+  return std::make_unique<ThreadJobRunner>(options);
+}
+
+StatusOr<JobOutputs> RunJobInProcess(const PreparedJob& job, int threads) {
+  const int32_t n = job.task_count();
+  std::vector<std::string> tallies(static_cast<size_t>(n));
+  std::vector<Status> errors(static_cast<size_t>(n));
+  std::atomic<int32_t> next{0};
+  auto worker = [&]() {
+    for (int32_t i; (i = next.fetch_add(1)) < n;) {
+      auto r = job.RunTask(i, nullptr, nullptr);
+      if (r.ok()) tallies[static_cast<size_t>(i)] = std::move(r->tally);
+      else errors[static_cast<size_t>(i)] = r.status();
+    }
+  };
+  std::vector<std::thread> pool;
+  for (int t = 1; t < std::max(1, threads); ++t) pool.emplace_back(worker);
+  worker();
+  for (auto& t : pool) t.join();
+  for (const Status& s : errors)
+    if (!s.ok()) return s;
+  return job.Finalize(tallies);
+}
+
+}  // namespace weft::server
