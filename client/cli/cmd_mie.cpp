@@ -175,7 +175,7 @@ Command MakeMieCommand() {
       "weft mie --m N+Ki (--x X | --radius-um R --wavelength-nm L [--n-host N]) [--angles A:B:STEP] [--json]";
   c.flags = {
       {"m", true, "particle index relative to the host, n+ki with k >= 0 absorbing (e.g. 1.55+0.01i)", ""},
-      {"x", true, "size parameter 2 pi n_host r / lambda, in (0, 2e4]", ""},
+      {"x", true, "size parameter 2 pi n_host r / lambda, in [1e-8, 2e4]", ""},
       {"radius-um", true, "sphere radius in um (instead of --x)", ""},
       {"wavelength-nm", true, "vacuum wavelength in nm (with --radius-um)", ""},
       {"n-host", true, "real refractive index of the host (with --radius-um)", "1"},

@@ -22,6 +22,10 @@ namespace {
 using Complex = std::complex<double>;
 
 constexpr double kMaxX = 2e4;
+// Below these the series is still finite in tests down to x = 1e-10 and |m| = 1e-6; the limits
+// keep a margin. (The domain is 1e-6 <= x, 0.5 <= Re m.)
+constexpr double kMinX = 1e-8;
+constexpr double kMinAbsM = 1e-3;
 constexpr double kMaxMx = 2e7;
 // Terms beyond Wiscombe's count that may be added while they still matter: 4 + 2 x^(1/3)
 // (at x = 2e4 the rule below needs about 16 more; capping there changes results by < 4e-11).
@@ -267,6 +271,7 @@ int WiscombeTerms(double x) {
 Status ValidateMieInput(std::complex<double> m, double x) {
   if (!std::isfinite(x)) return InvalidArgument("x", "must be finite, got " + Num(x));
   if (!(x > 0)) return InvalidArgument("x", "must be > 0, got " + Num(x));
+  if (x < kMinX) return InvalidArgument("x", "must be >= 1e-8 (use the Rayleigh limit below), got " + Num(x));
   if (x > kMaxX) return InvalidArgument("x", "must be <= 2e4, got " + Num(x));
   if (!std::isfinite(m.real()) || !std::isfinite(m.imag())) {
     return InvalidArgument("m", "must be finite, got " + Num(m.real()) + "+" + Num(m.imag()) + "i");
@@ -275,6 +280,7 @@ Status ValidateMieInput(std::complex<double> m, double x) {
   if (m.imag() < 0) {
     return InvalidArgument("m", "imaginary part k must be >= 0 (k > 0 absorbs), got " + Num(m.imag()));
   }
+  if (std::abs(m) < kMinAbsM) return InvalidArgument("m", "|m| must be >= 1e-3, got " + Num(std::abs(m)));
   if (std::abs(m) * x > kMaxMx) {
     return InvalidArgument("m", "|m| x must be <= 2e7, got " + Num(std::abs(m) * x));
   }

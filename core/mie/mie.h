@@ -47,7 +47,8 @@ struct Amplitudes {
   std::complex<double> s1, s2;
 };
 
-// Validated input ranges: 0 < x <= 2e4 (finite), n > 0, k >= 0 finite, |m| x <= 2e7.
+// Validated input ranges: 1e-8 <= x <= 2e4 (finite), n > 0, k >= 0 finite, |m| >= 1e-3,
+// |m| x <= 2e7. Accuracy is tested over 1e-6 <= x <= 2e4, 0.5 <= n <= 10, 0 <= k <= 10.
 // Errors name the argument: "x: must be > 0, got -1".
 Status ValidateMieInput(std::complex<double> m, double x);
 

@@ -460,7 +460,7 @@ TEST(MieValidation, BadInputNamesTheField) {
   } bad[] = {{{1.5, 0}, 0.0, "x:"},       {{1.5, 0}, -1.0, "x:"},   {{1.5, 0}, nan, "x:"},
              {{1.5, 0}, INFINITY, "x:"}, {{1.5, 0}, 2.1e4, "x:"},  {{1.5, -0.1}, 1.0, "m:"},
              {{0.0, 0.1}, 1.0, "m:"},    {{nan, 0}, 1.0, "m:"},    {{1.5, nan}, 1.0, "m:"},
-             {{2000, 0}, 2e4, "m:"}};
+             {{2000, 0}, 2e4, "m:"},      {{1.5, 0}, 1e-9, "x:"},   {{1e-4, 0}, 1.0, "m:"}};
   for (const Bad& b : bad) {
     auto r = Compute(b.m, b.x);
     ASSERT_FALSE(r.ok()) << b.m << " " << b.x;
