@@ -163,7 +163,7 @@ MieCoefficients Series(Complex m, double x) {
   int terms = n_max;
   const Complex inv_z = 1.0 / z;
   const double inv_x = 1.0 / x;
-  double sum_sca = 0, sum_abs = 0, sum_l1 = 0;
+  double sum_sca = 0, sum_abs = 0, sum_l1 = 0, sum_g = 0;
   Complex back = 0;
   for (int n = 1; n <= n_max; ++n) {
     if (n > 1) {
@@ -216,6 +216,13 @@ MieCoefficients Series(Complex m, double x) {
     const double ab = -ua.imag() * ia - ub.imag() * ib;
     sum_sca += w * sca;
     sum_abs += w * ab;
+    // Asymmetry sum (BH eq. 4.83), with the cross term of orders n-1 and n added at order n.
+    if (n > 1) {
+      const Complex ap = out.a[n - 2], bp = out.b[n - 2];
+      sum_g += (n - 1.0) * (n + 1.0) / n *
+               (ap.real() * an.real() + ap.imag() * an.imag() + bp.real() * bn.real() + bp.imag() * bn.imag());
+    }
+    sum_g += w / (n * (n + 1.0)) * (an.real() * bn.real() + an.imag() * bn.imag());
     back += (n % 2 == 0 ? w : -w) * (an - bn);
     const double t = w * (std::fabs(an.real()) + std::fabs(an.imag()) + std::fabs(bn.real()) + std::fabs(bn.imag()));
     sum_l1 += t;
@@ -226,15 +233,6 @@ MieCoefficients Series(Complex m, double x) {
   }
   out.a.resize(terms);
   out.b.resize(terms);
-  double sum_g = 0;
-  for (int n = 1; n <= terms; ++n) {
-    const Complex an = out.a[n - 1], bn = out.b[n - 1];
-    if (n < terms) {
-      const Complex an1 = out.a[n], bn1 = out.b[n];
-      sum_g += n * (n + 2.0) / (n + 1.0) * std::real(an * std::conj(an1) + bn * std::conj(bn1));
-    }
-    sum_g += (2.0 * n + 1.0) / (n * (n + 1.0)) * std::real(an * std::conj(bn));
-  }
   const double inv_x2 = 1.0 / (x * x);
   MieResult& r = out.result;
   r.terms = terms;
