@@ -65,6 +65,7 @@ void BM_Estimator(benchmark::State& state) {
   job.grid = weft::BrdfGrid::ThreadGrid(3, 12);
   job.effects.surface = false;
   job.threads = 2;
+  job.forced_exits = 0;  // the two estimators' plain walks
   const bool vsf = state.range(0) == 1;
   job.estimator = vsf ? weft::thread::Estimator::kVsf : weft::thread::Estimator::kBeam;
   job.accuracy.photons = static_cast<uint64_t>(400000 * Scale());

@@ -61,9 +61,9 @@ StatusOr<SpectralPhaseTable> SpectralPhaseTable::Build(
         acc += 0.5 * (t.values_[(i - 1) * nb + b] + t.values_[i * nb + b]) * kTwoPi *
                (t.mus_[i] - t.mus_[i - 1]);
       }
-      t.cdf_[i * nb + b] = acc;
+      t.cdf_[b * n + i] = acc;
     }
-    for (size_t i = 0; i < n; ++i) t.cdf_[i * nb + b] /= acc;  // remove round-off: cdf(1) = 1
+    for (size_t i = 0; i < n; ++i) t.cdf_[b * n + i] /= acc;  // remove round-off: cdf(1) = 1
     t.g_[b] = first / total;
     t.g_error_ = std::max(t.g_error_, std::abs(t.g_[b] - src.MeanCosine()));
   }
@@ -93,13 +93,13 @@ void SpectralPhaseTable::EvalAll(double mu, double* out) const {
 }
 
 double SpectralPhaseTable::Sample(size_t b, double u) const {
-  // Find the interval by bisection on this band's CDF column.
-  size_t lo = 0, hi = mus_.size() - 1;
-  while (hi - lo > 1) {
-    const size_t mid = (lo + hi) / 2;
-    if (cdf_[mid * bands_ + b] <= u) lo = mid; else hi = mid;
-  }
-  const double c0 = cdf_[lo * bands_ + b], c1 = cdf_[hi * bands_ + b];
+  // Find the interval by bisection on this band's CDF (contiguous).
+  const size_t n = mus_.size();
+  const double* cdf = &cdf_[b * n];
+  size_t lo = static_cast<size_t>(std::upper_bound(cdf, cdf + n, u) - cdf);
+  lo = lo == 0 ? 0 : std::min(lo - 1, n - 2);
+  const size_t hi = lo + 1;
+  const double c0 = cdf[lo], c1 = cdf[hi];
   const double v0 = values_[lo * bands_ + b], v1 = values_[hi * bands_ + b];
   const double dm = mus_[hi] - mus_[lo];
   // Within the interval the CDF is c0 + 2 pi (v0 s + (v1 - v0) s^2 / (2 dm)), s = mu - mu_lo.

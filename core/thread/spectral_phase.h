@@ -47,7 +47,7 @@ class SpectralPhaseTable {
   bool identical_ = true;
   std::vector<double> mus_;
   std::vector<double> values_;  // [node * bands + band], normalised
-  std::vector<double> cdf_;     // [node * bands + band]: P(cos theta <= mus_[node])
+  std::vector<double> cdf_;     // [band * nodes + node]: P(cos theta <= mus_[node]), contiguous per band
   std::vector<double> g_;
   double g_error_ = 0;
 };

@@ -121,6 +121,14 @@ StatusOr<ConvertedThreadJob> ThreadJobFromProto(const weft::v1::JobSpec& spec) {
   job.estimator = spec.estimator() == weft::v1::JobSpec::VSF ? thread::Estimator::kVsf : thread::Estimator::kBeam;
   job.spectral = spec.spectral_sampling() == weft::v1::JobSpec::INDEPENDENT ? thread::SpectralMode::kIndependent
                                                                             : thread::SpectralMode::kShared;
+  if (spec.has_forced_exits()) {
+    if (spec.forced_exits() > 64) return InvalidArgument("forced_exits", "must be in [0, 64]");
+    if (spec.forced_exits() > 0 && job.estimator != thread::Estimator::kBeam)
+      return InvalidArgument("forced_exits", "only the BEAM estimator supports forced exits");
+    job.forced_exits = static_cast<int>(spec.forced_exits());
+  } else {
+    job.forced_exits = job.estimator == thread::Estimator::kBeam ? 2 : 0;
+  }
   WEFT_RETURN_IF_ERROR(job.Validate());
   return out;
 }
