@@ -92,7 +92,7 @@ Clearance MinCenterlineDistance(const Weave& weave, double e, double p, double h
   for (int i = 0; i < weave.picks(); ++i) wefts.push_back(WeftPath(weave, i, e, p, hf));
   Clearance best;
   best.distance_um = INFINITY;
-  constexpr int kGrid = 24;
+  constexpr int kGrid = 16;
   for (int i = 0; i < weave.picks(); ++i) {
     for (int j = 0; j < weave.ends(); ++j) {
       const double xc = (i + 0.5) * p, yc = (j + 0.5) * e;
@@ -169,7 +169,7 @@ StatusOr<FabricGeometry> FabricGeometry::Build(const FabricGeometryParams& param
     if (clearance_at(hw0, hf0).distance_um >= target) {
       hi = lo;
     } else {
-      for (int it = 0; it < 30; ++it) {
+      for (int it = 0; it < 24; ++it) {
         const double mid = 0.5 * (lo + hi);
         const auto [hw, hf] = crimps(mid);
         (clearance_at(hw, hf).distance_um >= target ? hi : lo) = mid;

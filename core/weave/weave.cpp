@@ -5,6 +5,8 @@
 namespace weft {
 namespace {
 
+constexpr size_t kMaxRepeat = 64;
+
 int Mod(int a, int n) {
   const int r = a % n;
   return r < 0 ? r + n : r;
@@ -54,6 +56,11 @@ StatusOr<Weave> Weave::FromMatrix(const std::vector<std::vector<int>>& rows,
       }
       cells.push_back(static_cast<uint8_t>(v));
     }
+  }
+  if (rows.size() > kMaxRepeat || ends > kMaxRepeat) {
+    return InvalidArgument(field, "at most " + std::to_string(kMaxRepeat) + " picks and " +
+                                      std::to_string(kMaxRepeat) + " ends per repeat, got " +
+                                      std::to_string(rows.size()) + " x " + std::to_string(ends));
   }
   const int picks = static_cast<int>(rows.size());
   const int n_ends = static_cast<int>(ends);

@@ -22,7 +22,8 @@ class Weave {
   // empty or ragged matrix, entries other than 0/1, and a thread that never interlaces: a warp end
   // (column) or a weft pick (row) that is on top at every crossing of the repeat, or at none (a float
   // across the whole repeat, which leaves the thread lying loose on the fabric). Consequently a 1x1
-  // repeat is always rejected (its single thread pair cannot interlace).
+  // repeat is always rejected (its single thread pair cannot interlace). At most 64 x 64 (the
+  // geometry checks every crossing).
   static StatusOr<Weave> FromMatrix(const std::vector<std::vector<int>>& rows,
                                     const std::string& field = "weave");
   // Rows written as strings of '0'/'1' characters, e.g. {"10", "01"} for the plain weave.

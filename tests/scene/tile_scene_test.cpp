@@ -188,7 +188,11 @@ TEST(TileScene, BSplinePhantomHitIsRejected) {
   // A ray found while testing (plain weave, defaults) on which Embree's round B-spline intersector
   // reports warp 0 at t = 423.28, 86 um off that tube; the true first hit is weft 1 at t = 425.78
   // (triangles and linear curves agree). The scene must reject the phantom.
-  const FabricGeometry g = Plain();
+  // The phantom depends on the exact float geometry: pin the crimps to the values it was found with.
+  FabricGeometryParams p;
+  p.warp.crimp_height_um = 101.00000007078052;
+  p.weft.crimp_height_um = 101.00000007078052;
+  const FabricGeometry g = *FabricGeometry::Build(p);
   const TileScene s = BuildOrDie(g, TileGeometryKind::kBSplineCurves);
   const Vec3 o(298.36488863652755, 242.87877789072755, 208.00000007078052);
   const Vec3 d(0.83191962348304205, -0.35686906299703303, -0.42491671176767465);

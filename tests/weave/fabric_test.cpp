@@ -100,8 +100,9 @@ TEST(FabricGeometry, PlainWeaveDefaultCrimpIsTheTouchingCrimpPlusClearance) {
   // For the default plain weave (s = 500 um, r = 100 um) the closest approach is at the crossing,
   // where the centre lines are h_warp + h_weft apart: the default is 1.01 * (r + r) / 2 each.
   const FabricGeometry g = BuildOrDie({});
-  EXPECT_NEAR(g.warp_crimp_um(), 101, 1e-6);
-  EXPECT_NEAR(g.weft_crimp_um(), 101, 1e-6);
+  // Bisection over s in [1, 8] with 24 steps: |error| <= 7 / 2^24 * D / 2 = 4.2e-5 um.
+  EXPECT_NEAR(g.warp_crimp_um(), 101, 5e-5);
+  EXPECT_NEAR(g.weft_crimp_um(), 101, 5e-5);
   EXPECT_NEAR(g.tile_x_um(), 1000, 1e-9);
   EXPECT_NEAR(g.OpenAreaFraction(), 0.6 * 0.6, 1e-12);
 }

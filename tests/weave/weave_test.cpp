@@ -99,6 +99,14 @@ TEST(Weave, ValidationErrorsNameTheField) {
   ExpectError(Weave::FromMatrix({{0, 1, 0}, {0, 0, 1}}), "weave.columns[0]: warp end 0 is under every weft pick");
 }
 
+TEST(Weave, RepeatSizeIsBounded) {
+  std::vector<std::vector<int>> big(65, std::vector<int>(2));
+  for (int i = 0; i < 65; ++i) big[i] = {i % 2, 1 - i % 2};
+  ExpectError(Weave::FromMatrix(big), "weave: at most 64 picks and 64 ends per repeat, got 65 x 2");
+  big.resize(64);
+  EXPECT_TRUE(Weave::FromMatrix(big).ok());
+}
+
 TEST(Weave, OneByOneIsRejected) {
   // Decision: a 1x1 repeat is rejected, with its own message (it cannot interlace).
   ExpectError(Weave::FromMatrix({{1}}), "weave: a 1x1 repeat cannot interlace");
