@@ -1,0 +1,274 @@
+#include "core/fabric/fabric_bsdf.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <sstream>
+#include <thread>
+
+#include "core/base/math.h"
+#include "core/base/rng.h"
+
+namespace weft::fabric {
+
+double ProjectedSolidAngle(double t0, double t1, double dphi) {
+  // integral sin t |cos t| dt = |sin^2 t1 - sin^2 t0| / 2 on each side of pi/2.
+  auto part = [](double a, double b) { return 0.5 * std::abs(Sqr(std::sin(b)) - Sqr(std::sin(a))); };
+  const double h = 0.5 * kPi;
+  double s = 0;
+  if (t0 < h) s += part(t0, std::min(t1, h));
+  if (t1 > h) s += part(std::max(t0, h), t1);
+  return s * dphi;
+}
+
+// ---- averaging ----
+
+StatusOr<TabulatedBrdf> AverageFabricBrdf(const TabulatedBrdf& warp, const TabulatedBrdf& weft,
+                                          const BrdfGrid& grid, BrdfMetadata metadata) {
+  for (const auto* t : {&warp, &weft})
+    if (t->metadata().convention != kThreadConvention)
+      return InvalidArgument(t == &warp ? "warp" : "weft", "thread table must use " + std::string(kThreadConvention));
+  if (warp.metadata().wavelengths_nm != weft.metadata().wavelengths_nm)
+    return InvalidArgument("weft", "thread tables of warp and weft must have the same bands");
+  if (auto st = grid.Validate(); !st.ok()) return st;
+  if (grid.theta_in.hi() > 0.5 * kPi + 1e-12)
+    return InvalidArgument("grid.theta_in", "fabric incident directions must lie in the upper hemisphere");
+  metadata.wavelengths_nm = warp.metadata().wavelengths_nm;
+  metadata.convention = kFabricConvention;
+  auto out = TabulatedBrdf::Create(grid, metadata);
+  if (!out.ok()) return out.status();
+  const size_t K = warp.bands();
+  auto vals = out->mutable_values();
+  auto errs = out->mutable_stderrs();
+  // Thread frame at the top of the weft: x = fabric y, y = -fabric x, z = fabric z.
+  auto to_weft = [](const Vec3& w) { return Vec3(w.y, -w.x, w.z); };
+  auto nearest_se = [](const TabulatedBrdf& t, const Vec3& wi, const Vec3& wo, size_t k) {
+    double a, b, c, d;
+    AnglesFromDirection(wi, &a, &b);
+    AnglesFromDirection(wo, &c, &d);
+    const int ti = t.grid().theta_in.Find(a), pi = t.grid().phi_in.Find(b);
+    const int to = t.grid().theta_out.Find(c), po = t.grid().phi_out.Find(d);
+    if (ti < 0 || pi < 0 || to < 0 || po < 0) return 0.0;
+    return static_cast<double>(t.stderr_at(ti, pi, to, po, k));
+  };
+  for (size_t ti = 0; ti < grid.theta_in.bins(); ++ti)
+    for (size_t pi = 0; pi < grid.phi_in.bins(); ++pi) {
+      const Vec3 wi = out->IncidentDirection(ti, pi);
+      const double cos_i = std::max(wi.z, 1e-6);
+      for (size_t to = 0; to < grid.theta_out.bins(); ++to) {
+        if (grid.theta_out.centre(to) >= 0.5 * kPi) continue;  // transmission: not modelled
+        for (size_t po = 0; po < grid.phi_out.bins(); ++po) {
+          const Vec3 wo = out->OutgoingDirection(to, po);
+          for (size_t k = 0; k < K; ++k) {
+            const double f = 0.5 * (warp.Eval(wi, wo, k) + weft.Eval(to_weft(wi), to_weft(wo), k)) / cos_i;
+            const double e = 0.5 * std::hypot(nearest_se(warp, wi, wo, k),
+                                              nearest_se(weft, to_weft(wi), to_weft(wo), k)) / cos_i;
+            const size_t idx = out->Index(ti, pi, to, po, k);
+            vals[idx] = static_cast<float>(std::max(f, 0.0));
+            errs[idx] = static_cast<float>(e);
+          }
+        }
+      }
+    }
+  return out;
+}
+
+// ---- Monte Carlo ----
+
+std::string FabricMcCounters::ToString() const {
+  std::ostringstream s;
+  s << "FabricMcCounters{rays=" << rays << ", hits=" << hits << ", top=" << escaped_top
+    << ", bottom=" << escaped_bottom << ", absorbed=" << absorbed << ", roulette_kills=" << roulette_kills
+    << ", lost_bounce_limit=" << lost_bounce_limit << ", lost_wrap_limit=" << lost_wrap_limit
+    << ", inside_hits=" << inside_hits << ", max_bounces=" << max_bounces << "}";
+  return s.str();
+}
+
+namespace {
+
+struct CellTally {
+  std::vector<double> sum, sum2;          // [out cell * K + k]
+  std::vector<double> r, r2, t, t2;       // [k]
+  FabricMcCounters c;
+};
+
+void Accumulate(FabricMcCounters& a, const FabricMcCounters& b) {
+  a.rays += b.rays; a.hits += b.hits; a.escaped_top += b.escaped_top; a.escaped_bottom += b.escaped_bottom;
+  a.absorbed += b.absorbed; a.roulette_kills += b.roulette_kills; a.lost_bounce_limit += b.lost_bounce_limit;
+  a.lost_wrap_limit += b.lost_wrap_limit; a.inside_hits += b.inside_hits;
+  a.max_bounces = std::max(a.max_bounces, b.max_bounces);
+}
+
+void TraceCell(const TileScene& scene, const ThreadSampler& warp, const ThreadSampler& weft, const BrdfGrid& grid,
+               size_t K, const FabricMcOptions& o, size_t cell, CellTally* tally) {
+  const size_t n_pi = grid.phi_in.bins(), n_po = grid.phi_out.bins();
+  const size_t ti = cell / n_pi, pi = cell % n_pi;
+  const double c0 = std::cos(grid.theta_in.edges()[ti]), c1 = std::cos(grid.theta_in.edges()[ti + 1]);
+  const double p0 = grid.phi_in.edges()[pi], p1 = grid.phi_in.edges()[pi + 1];
+  tally->sum.assign(grid.outgoing_bins() * K, 0.0);
+  tally->sum2.assign(grid.outgoing_bins() * K, 0.0);
+  tally->r.assign(K, 0.0); tally->r2.assign(K, 0.0); tally->t.assign(K, 0.0); tally->t2.assign(K, 0.0);
+  FabricMcCounters& c = tally->c;
+  Rng rng(o.seed, cell, 0);
+  std::vector<double> w(K);
+  const auto& yarns = scene.geometry().yarns();
+  const double off = scene.SpawnOffset();
+  for (uint64_t n = 0; n < o.photons_per_cell; ++n) {
+    ++c.rays;
+    // Step 1: incident direction uniform in solid angle over the cell; origin above the tile.
+    const double ct = c0 + (c1 - c0) * rng.Uniform();
+    const double ph = p0 + (p1 - p0) * rng.Uniform();
+    const double st = SafeSqrt(1 - ct * ct);
+    const Vec3 wi(st * std::cos(ph), st * std::sin(ph), ct);
+    Vec3 pos(rng.Uniform() * scene.tile_x(), rng.Uniform() * scene.tile_y(), scene.z_top() + 1.0);
+    Vec3 dir = -wi;
+    std::fill(w.begin(), w.end(), 1.0);
+    for (int bounce = 0;; ++bounce) {
+      const TraceResult tr = scene.Trace(pos, dir);
+      if (tr.outcome == TraceOutcome::kWrapLimit) { ++c.lost_wrap_limit; break; }
+      if (tr.outcome == TraceOutcome::kEscapedTop || tr.outcome == TraceOutcome::kEscapedBottom) {
+        // Step 2: escape; tally the exit direction's cell.
+        const bool top = tr.outcome == TraceOutcome::kEscapedTop;
+        ++(top ? c.escaped_top : c.escaped_bottom);
+        double th, phi;
+        AnglesFromDirection(dir, &th, &phi);
+        const int to = grid.theta_out.Find(th), po = grid.phi_out.Find(phi);
+        for (size_t k = 0; k < K; ++k) {
+          if (to >= 0 && po >= 0) {
+            const size_t i = (to * n_po + po) * K + k;
+            tally->sum[i] += w[k];
+            tally->sum2[i] += w[k] * w[k];
+          }
+          (top ? tally->r : tally->t)[k] += w[k];
+          (top ? tally->r2 : tally->t2)[k] += w[k] * w[k];
+        }
+        c.max_bounces = std::max<uint64_t>(c.max_bounces, bounce);
+        break;
+      }
+      if (bounce >= o.max_bounces) { ++c.lost_bounce_limit; break; }
+      // Step 3: scattering by the yarn that was hit (local-cylinder model, thread_sampler.h).
+      ++c.hits;
+      const TileHit& h = tr.hit;
+      if (Dot(dir, h.n) > 0) ++c.inside_hits;
+      const ThreadSampler& s = h.thread.kind == YarnKind::kWarp ? warp : weft;
+      const ThreadScatter sc = s.Sample(-dir, h.tangent, rng, w.data());
+      if (sc.absorbed) { ++c.absorbed; break; }
+      const double r = yarns[h.yarn].radius_um;
+      const Vec3 axis_point = h.p - h.n * r;
+      pos = axis_point + sc.n_b * (r + off);
+      dir = sc.wo;
+      // Step 4: Russian roulette on the largest band weight.
+      double wmax = 0;
+      for (double v : w) wmax = std::max(wmax, v);
+      if (wmax <= 0) { ++c.absorbed; break; }
+      if (o.roulette_threshold > 0 && wmax < o.roulette_threshold) {
+        const double q = wmax / o.roulette_threshold;
+        if (rng.Uniform() >= q) { ++c.roulette_kills; break; }
+        for (double& v : w) v /= q;
+      }
+    }
+  }
+}
+
+}  // namespace
+
+StatusOr<FabricMcResult> RunFabricMonteCarlo(const TileScene& scene, const ThreadSampler& warp,
+                                             const ThreadSampler& weft, const BrdfGrid& grid,
+                                             const std::vector<double>& wavelengths_nm,
+                                             const FabricMcOptions& o) {
+  const auto start = std::chrono::steady_clock::now();
+  if (auto st = grid.Validate(); !st.ok()) return st;
+  if (grid.theta_in.hi() > 0.5 * kPi + 1e-12)
+    return InvalidArgument("grid.theta_in", "fabric incident directions must lie in the upper hemisphere");
+  if (grid.theta_out.lo() != 0.0 || std::abs(grid.theta_out.hi() - kPi) > 1e-12)
+    return InvalidArgument("grid.theta_out", "must cover exactly [0, pi] (reflection and transmission)");
+  const size_t K = wavelengths_nm.size();
+  if (K == 0) return InvalidArgument("wavelengths_nm", "needs at least one band");
+  if (warp.bands() != K || weft.bands() != K)
+    return InvalidArgument("threads", "warp and weft samplers must have " + std::to_string(K) + " bands");
+  if (o.photons_per_cell < 2) return InvalidArgument("photons_per_cell", "must be >= 2");
+  if (o.threads < 1) return InvalidArgument("threads", "must be >= 1");
+  if (o.max_bounces < 1) return InvalidArgument("max_bounces", "must be >= 1");
+  const size_t n_in = grid.incident_bins(), n_out = grid.outgoing_bins();
+  std::vector<int> cells = o.incident_cells;
+  if (cells.empty())
+    for (size_t i = 0; i < n_in; ++i) cells.push_back(static_cast<int>(i));
+  for (int cidx : cells)
+    if (cidx < 0 || static_cast<size_t>(cidx) >= n_in)
+      return InvalidArgument("incident_cells", "cell " + std::to_string(cidx) + " outside [0, " +
+                                                   std::to_string(n_in) + ")");
+  FabricMcResult res;
+  res.grid = grid;
+  res.wavelengths_nm = wavelengths_nm;
+  res.rays_per_cell = o.photons_per_cell;
+  res.value.assign(n_in * n_out * K, 0.0);
+  res.se.assign(n_in * n_out * K, 0.0);
+  res.fractions.assign(n_in * K, {});
+  res.incident_filled.assign(n_in, 0);
+
+  // Workers take cells in order; each cell has its own stream, results merged per cell.
+  std::vector<CellTally> tallies(cells.size());
+  std::atomic<size_t> next{0};
+  auto worker = [&] {
+    for (size_t j; (j = next.fetch_add(1)) < cells.size();) {
+      if (o.cancel && o.cancel->load()) return;
+      TraceCell(scene, warp, weft, grid, K, o, cells[j], &tallies[j]);
+    }
+  };
+  std::vector<std::thread> pool;
+  for (int t = 1; t < o.threads; ++t) pool.emplace_back(worker);
+  worker();
+  for (auto& t : pool) t.join();
+  if (o.cancel && o.cancel->load()) return Cancelled("fabric Monte Carlo cancelled");
+
+  const double N = static_cast<double>(o.photons_per_cell);
+  auto mean_se = [N](double s, double s2, double* m, double* e) {
+    *m = s / N;
+    *e = std::sqrt(std::max(0.0, s2 / N - *m * *m) / (N - 1));
+  };
+  const size_t n_po = grid.phi_out.bins();
+  for (size_t j = 0; j < cells.size(); ++j) {
+    const size_t cell = cells[j];
+    const CellTally& t = tallies[j];
+    res.incident_filled[cell] = 1;
+    Accumulate(res.counters, t.c);
+    for (size_t oc = 0; oc < n_out; ++oc) {
+      const size_t to = oc / n_po, po = oc % n_po;
+      const double op = ProjectedSolidAngle(grid.theta_out.edges()[to], grid.theta_out.edges()[to + 1],
+                                            grid.phi_out.edges()[po + 1] - grid.phi_out.edges()[po]);
+      for (size_t k = 0; k < K; ++k) {
+        double m, e;
+        mean_se(t.sum[oc * K + k], t.sum2[oc * K + k], &m, &e);
+        res.value[(cell * n_out + oc) * K + k] = m / op;
+        res.se[(cell * n_out + oc) * K + k] = e / op;
+      }
+    }
+    for (size_t k = 0; k < K; ++k) {
+      FabricFractions& f = res.fractions[cell * K + k];
+      mean_se(t.r[k], t.r2[k], &f.reflected, &f.reflected_se);
+      mean_se(t.t[k], t.t2[k], &f.transmitted, &f.transmitted_se);
+      f.absorbed = 1 - f.reflected - f.transmitted;
+      // Per ray: a = 1 - r - t; r and t are exclusive, so var(a) <= (se_r + se_t)^2 (bound).
+      f.absorbed_se = f.reflected_se + f.transmitted_se;
+    }
+  }
+  res.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  return res;
+}
+
+StatusOr<TabulatedBrdf> FabricMcResult::ToTable(BrdfMetadata base) const {
+  base.wavelengths_nm = wavelengths_nm;
+  base.convention = kFabricConvention;
+  base.photons_per_incident_bin.assign(grid.incident_bins(), 0);
+  for (size_t i = 0; i < incident_filled.size(); ++i)
+    if (incident_filled[i]) base.photons_per_incident_bin[i] = rays_per_cell;
+  std::vector<float> v(value.begin(), value.end()), e(se.begin(), se.end());
+  auto t = TabulatedBrdf::Create(grid, std::move(base), std::move(v), std::move(e));
+  if (!t.ok()) return t.status();
+  double worst = 0;
+  for (size_t k = 0; k < bands(); ++k) worst = std::max(worst, t->EnergyWeightedRelativeError(k));
+  t->mutable_metadata().error_estimates["energy_weighted_rel_error_worst_band"] = worst;
+  return t;
+}
+
+}  // namespace weft::fabric

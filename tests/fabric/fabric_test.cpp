@@ -1,0 +1,195 @@
+// Quick tests of the fabric BSDF: thread sampler, both algorithms on synthetic threads with known
+// answers (tests/fabric/synthetic_threads.h). Tolerances: 4 standard errors of the estimator unless
+// stated otherwise (fixed seeds).
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "core/base/math.h"
+#include "core/fabric/fabric_bsdf.h"
+#include "core/fabric/thread_sampler.h"
+#include "tests/fabric/synthetic_threads.h"
+#include "tests/support/stats.h"
+
+namespace weft::fabric {
+namespace {
+
+using testing::LambertianThread;
+using testing::PlainGeometry;
+
+TEST(ThreadSampler, LambertianCylinderAlbedoIsOne) {
+  // Analytic: integral over psi of max(0, sin a cos psi) / (2 sin a) = 1 for a Lambertian surface
+  // of albedo 1. The sampler integrates the table by 4 x 4 midpoints per bin over table cells of 5
+  // degrees: within 1 % for inclinations >= 20 deg from the axis. Near the axis the table's
+  // (theta_B, phi_B) cells are coarse in (a, psi) (all psi of one side share a cell near
+  // theta_B = 90 deg): measured 1.57 in the first bin, 1.05 in the second (documented in
+  // thread_sampler.h; fabric jobs rescale to the thread engine's R + T).
+  auto table = LambertianThread(1.0, 18, 72);
+  ThreadSamplerOptions o;
+  o.psi_bins = 36;
+  auto s = ThreadSampler::Build(table, o).value();
+  for (int a = 0; a < s.alpha_bins(); ++a) {
+    const double alpha_deg = (a + 0.5) * 180.0 / s.alpha_bins();
+    const double from_axis = std::min(alpha_deg, 180 - alpha_deg);
+    if (from_axis >= 20) EXPECT_NEAR(s.Albedo(a, 0), 1.0, 0.01) << "alpha bin " << a;
+    else EXPECT_LT(std::abs(s.Albedo(a, 0) - 1.0), 0.6) << "alpha bin " << a;
+  }
+}
+
+TEST(ThreadSampler, AlbedoOverrideAndChiSquareOfExitAngle) {
+  // Draws follow the sampler's own distribution of the exit angle psi (relative to the light's
+  // transverse direction; chi-square, p > 1e-3), which for a Lambertian cylinder is
+  // max(0, cos psi) / 2: the lit half must hold all of it and the shape must match within 3 %
+  // of the peak per bin (table binning, see above).
+  auto table = LambertianThread(1.0, 9, 36);
+  ThreadSamplerOptions o;
+  o.albedo.assign(18, 0.7);
+  auto s = ThreadSampler::Build(table, o).value();
+  EXPECT_NEAR(s.Albedo(5, 0), 0.7, 1e-12);
+  const Vec3 t(0, 0, 1);
+  const double a = 1.1;
+  const Vec3 wi(std::sin(a), 0, std::cos(a));
+  Rng rng(7, 0, 0);
+  const int nb = s.psi_bins(), n = 200000;
+  std::vector<double> obs(nb, 0), expd(nb, 0);
+  for (int i = 0; i < n; ++i) {
+    double w = 1;
+    auto sc = s.Sample(wi, t, rng, &w);
+    ASSERT_FALSE(sc.absorbed);
+    ASSERT_NEAR(w, 0.7, 1e-6);  // one band: the factor is the albedo exactly
+    ASSERT_GT(Dot(sc.wo, sc.n_b), 0);
+    ASSERT_NEAR(Dot(sc.n_b, t), 0, 1e-12);
+    double psi = std::atan2(sc.n_b.y, sc.n_b.x);
+    if (psi < 0) psi += 2 * kPi;
+    obs[std::min(nb - 1, static_cast<int>(psi / (2 * kPi) * nb))] += 1;
+  }
+  const int ab = s.AlphaBin(a);
+  for (int p = 0; p < nb; ++p) {
+    expd[p] = n * s.ExitAngleProbability(ab, p);
+    const double lo = p * 2 * kPi / nb, hi = (p + 1) * 2 * kPi / nb;
+    // integral of max(0, cos psi) / 2 over the bin (the bins do not straddle +-90 deg: 36 bins).
+    const double analytic = std::cos(0.5 * (lo + hi)) > 0 ? 0.5 * (std::sin(hi) - std::sin(lo)) : 0.0;
+    EXPECT_NEAR(s.ExitAngleProbability(ab, p), analytic, 0.03 * (0.5 * 2 * kPi / nb)) << "psi bin " << p;
+  }
+  auto chi = weft::testing::Chi2Test(obs, expd);
+  EXPECT_GT(chi.p_value, 1e-3) << chi.ToString();
+}
+
+TEST(ThreadSampler, RejectsWrongConvention) {
+  auto table = LambertianThread(1.0, 3, 8);
+  table.mutable_metadata().convention = kFabricConvention;
+  auto s = ThreadSampler::Build(table);
+  ASSERT_FALSE(s.ok());
+  EXPECT_NE(s.status().message().find("convention"), std::string::npos);
+}
+
+TEST(FabricMc, OpaqueBlackThreadsTransmitTheOpenArea) {
+  // Normal incidence (theta_i in [0, 0.001 rad]): T = open-area fraction (1 - 2r/e)(1 - 2r/p),
+  // computed from the yarn widths and spacings; binomial standard error, 4 sigma.
+  for (auto [radius, count] : {std::pair{100.0, 20.0}, std::pair{120.0, 16.0}}) {
+    auto geo = PlainGeometry(radius, count);
+    SCOPED_TRACE(geo.ToString());
+    auto scene = TileScene::Build(geo).value();
+    auto black = ThreadSampler::Build(LambertianThread(0.0, 3, 8)).value();
+    BrdfGrid g{BrdfAxis::Theta({0, 0.001}).value(), BrdfAxis::UniformPhi(1), BrdfAxis::UniformTheta(0, kPi, 6),
+               BrdfAxis::UniformPhi(4)};
+    FabricMcOptions o;
+    o.photons_per_cell = 40000;
+    auto r = RunFabricMonteCarlo(scene, black, black, g, {500}, o).value();
+    const double spacing = 1e4 / count;
+    const double open = (1 - 2 * radius / spacing) * (1 - 2 * radius / spacing);
+    const auto& f = r.fractions[0];
+    const double se = std::sqrt(open * (1 - open) / o.photons_per_cell);
+    EXPECT_NEAR(f.transmitted, open, 4 * se) << "radius " << radius << " " << r.counters.ToString();
+    EXPECT_EQ(f.reflected, 0.0);
+    EXPECT_EQ(r.counters.escaped_top, 0u);
+  }
+}
+
+TEST(FabricMc, WhiteThreadsConserveEnergy) {
+  // Albedo exactly 1 per scattering (override), one band: every ray carries weight 1 until it
+  // escapes, so R + T = 1 for every incident cell up to rays lost to the bounce/wrap limits.
+  auto geo = PlainGeometry(100, 20);
+  auto scene = TileScene::Build(geo).value();
+  ThreadSamplerOptions so;
+  so.albedo.assign(18, 1.0);
+  auto white = ThreadSampler::Build(LambertianThread(1.0, 9, 36), so).value();
+  const BrdfGrid g = BrdfGrid::FabricGrid(3, 4);
+  FabricMcOptions o;
+  o.photons_per_cell = 3000;
+  o.max_bounces = 1000;
+  auto r = RunFabricMonteCarlo(scene, white, white, g, {500}, o).value();
+  const double lost = static_cast<double>(r.counters.lost_bounce_limit + r.counters.lost_wrap_limit);
+  EXPECT_LT(lost, 1e-3 * r.counters.rays) << r.counters.ToString();
+  for (size_t c = 0; c < g.incident_bins(); ++c) {
+    const auto& f = r.fractions[c];
+    EXPECT_NEAR(f.reflected + f.transmitted, 1.0, lost / o.photons_per_cell + 1e-12) << "cell " << c;
+  }
+  // The table's own quadrature gives the same R and T (each ray lands in exactly one cell).
+  auto table = r.ToTable({}).value();
+  for (size_t c = 0; c < g.incident_bins(); ++c) {
+    auto h = table.Hemispherical(c / 4, c % 4, 0);
+    EXPECT_NEAR(h.reflectance + h.transmittance, 1.0, 1e-5 + lost / o.photons_per_cell);
+  }
+}
+
+TEST(FabricMc, DeterministicForAnyThreadCount) {
+  auto geo = PlainGeometry(100, 20);
+  auto scene = TileScene::Build(geo).value();
+  auto s = ThreadSampler::Build(LambertianThread(0.8, 6, 12, 2)).value();
+  const BrdfGrid g = BrdfGrid::FabricGrid(2, 4);
+  FabricMcOptions o;
+  o.photons_per_cell = 500;
+  auto a = RunFabricMonteCarlo(scene, s, s, g, {500, 510}, o).value();
+  o.threads = 2;
+  auto b = RunFabricMonteCarlo(scene, s, s, g, {500, 510}, o).value();
+  EXPECT_EQ(a.value, b.value);
+  EXPECT_EQ(a.se, b.se);
+}
+
+TEST(FabricMc, ValidatesInputs) {
+  auto geo = PlainGeometry(100, 20);
+  auto scene = TileScene::Build(geo).value();
+  auto s = ThreadSampler::Build(LambertianThread(0.8, 3, 8)).value();
+  FabricMcOptions o;
+  o.photons_per_cell = 1;
+  auto r = RunFabricMonteCarlo(scene, s, s, BrdfGrid::FabricGrid(2, 4), {500}, o);
+  ASSERT_FALSE(r.ok());
+  EXPECT_NE(r.status().message().find("photons_per_cell"), std::string::npos);
+  o.photons_per_cell = 10;
+  r = RunFabricMonteCarlo(scene, s, s, BrdfGrid::FabricGrid(2, 4), {500, 600}, o);
+  ASSERT_FALSE(r.ok());
+  EXPECT_NE(r.status().message().find("bands"), std::string::npos);
+}
+
+TEST(Averaging, LambertianThreadsGiveLambertianFabric) {
+  // f_beam = rho cos theta_i / pi at the top of both threads -> f_fabric = rho / pi in reflection,
+  // 0 in transmission (exact up to the float tables).
+  auto t = LambertianThread(0.6, 9, 36);
+  auto f = AverageFabricBrdf(t, t, BrdfGrid::FabricGrid(3, 8), {}).value();
+  for (size_t ti = 0; ti < 3; ++ti)
+    for (size_t to = 0; to < 6; ++to) {
+      const double want = to < 3 ? 0.6 * kInvPi : 0.0;
+      // cos theta_i of the table cell holding wi differs from the fabric cell centre's: the thread
+      // table holds cell-centre values, so f / cos varies by the ratio of the two cosines.
+      const double ratio_tol = 0.6 * kInvPi * 0.1;
+      EXPECT_NEAR(f.value(ti, 1, to, 3, 0), want, to < 3 ? ratio_tol : 0.0) << ti << " " << to;
+    }
+}
+
+TEST(Averaging, WeftIsTheWarpRotated) {
+  // A thread with an anisotropic (tangent-dependent) law: f_beam = cos_i (1 + wo_x^2) / pi. The
+  // averaged fabric must be symmetric under a 90-degree rotation about the normal.
+  auto t = testing::MakeThreadTable(9, 36, {500}, [](const Vec3& wi, const Vec3& wo, size_t) {
+    return std::max(0.0, wi.z) * (1 + wo.x * wo.x) * kInvPi;
+  });
+  auto f = AverageFabricBrdf(t, t, BrdfGrid::FabricGrid(3, 8), {}).value();
+  for (size_t ti = 0; ti < 3; ++ti)
+    for (size_t pi = 0; pi < 8; ++pi)
+      for (size_t to = 0; to < 3; ++to)
+        for (size_t po = 0; po < 8; ++po)
+          EXPECT_NEAR(f.value(ti, pi, to, po, 0), f.value(ti, (pi + 2) % 8, to, (po + 2) % 8, 0), 1e-5);
+}
+
+}  // namespace
+}  // namespace weft::fabric
