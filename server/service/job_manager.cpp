@@ -637,6 +637,8 @@ void JobManager::FinalizeJob(const std::string& id, const PreparedJob& prepared)
   {
     std::lock_guard<std::mutex> l(mu_);
     manifests_[*md] = m;
+    prepared_.erase(id);  // terminal: snapshots read the manifest from now on
+    live_.erase(id);
   }
   spdlog::info("job {} succeeded: photons={} error={:.4f} exr={} ({} bytes)", id, out->photons, out->error,
                exr->substr(0, 12), out->exr.size());

@@ -72,6 +72,7 @@ TEST(Durability, SigtermStopsWithinSecondsAndTheJobResumes) {
     const int status = a.Kill(SIGTERM);
     const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     EXPECT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0) << "status " << status;
+    std::printf("SIGTERM to exit: %.2f s\n", secs);
     EXPECT_LT(secs, 8.0);
   }
   Weftd b(data, Flags(2));
