@@ -20,12 +20,14 @@
 #include <google/protobuf/util/json_util.h>
 
 #include "client/cli/command.h"
+#include "client/cli/run_fabric.h"
 #include "core/base/math.h"
 #include "core/io/brdf_figures.h"
 #include "core/io/exr_brdf.h"
 #include "core/io/json_text.h"
 #include "core/optics/cook_torrance.h"
 #include "core/thread/thread_job.h"
+#include "proto/convert/fabric_convert.h"
 #include "proto/convert/thread_convert.h"
 
 namespace weft::cli {
@@ -180,6 +182,8 @@ int RunJob(const Args& args) {
   if (!in) return BadInput(kName, spec_path + ": cannot read the job file");
   std::stringstream buf;
   buf << in.rdbuf();
+  // Fabric jobs (a top-level "geometry"): client/cli/run_fabric.cpp (owner: fabric).
+  if (convert::LooksLikeFabricJob(buf.str())) return RunFabricJob(args, buf.str(), spec_path);
   auto spec = convert::ParseJobSpecJson(buf.str());
   if (!spec.ok()) return BadInput(kName, spec_path + ": " + spec.status().message());
   if (args.Has("photons")) {
@@ -224,7 +228,9 @@ int RunJob(const Args& args) {
   google::protobuf::util::JsonPrintOptions jopt;
   jopt.preserve_proto_field_names = true;
   (void)google::protobuf::util::MessageToJsonString(*spec, &meta.job_spec_json, jopt);
-  meta.model_version = std::string(kModelVersion) + " (estimator " + thread::EstimatorName(job.estimator) + ")";
+  meta.model_version = std::string(kModelVersion) + " (estimator " + thread::EstimatorName(job.estimator) +
+                       ", forced_exits " + std::to_string(job.forced_exits) +
+                       "; convention: beam-normalised, thread frame x=tangent z=normal)";
   auto table = result->ToTable(meta);
   if (!table.ok()) {
     std::cerr << "weft run: " << table.status().ToString() << "\n";
@@ -267,7 +273,8 @@ Command MakeRunCommand() {
   c.usage = "weft run SPEC.json --out DIR [--threads N] [--photons N]";
   c.flags = {{"out", true, "output directory (created if missing)", ""},
              {"threads", true, "worker threads (results do not depend on it)", "all cores"},
-             {"photons", true, "photon budget, overrides accuracy.photons of the spec", ""}};
+             {"photons", true, "photon budget, overrides accuracy.photons of the spec", ""},
+             {"rays", true, "fabric jobs: rays per incident cell, overrides rays_per_cell", ""}};
   c.run = RunJob;
   return c;
 }
