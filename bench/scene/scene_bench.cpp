@@ -79,8 +79,25 @@ void BM_EmbreeIntersect1(benchmark::State& state) {
   Label(state, s);
 }
 
+// Fresh random rays every iteration (no reuse), for the rate of rejected B-spline phantom hits.
+void BM_TileTraceFreshRays(benchmark::State& state) {
+  const Setup& s = GetSetup(static_cast<int>(state.range(0)), static_cast<int>(state.range(1)));
+  Rng rng(4242);
+  const uint64_t before = s.scene->phantom_hits();
+  for (auto _ : state) {
+    const double u = rng.Uniform(), ph = kTwoPi * rng.Uniform();
+    const double st = std::sqrt(u), ct = std::sqrt(1 - u);
+    const Vec3 o(rng.Uniform() * s.scene->tile_x(), rng.Uniform() * s.scene->tile_y(), s.scene->z_top());
+    benchmark::DoNotOptimize(s.scene->Trace(o, {st * std::cos(ph), st * std::sin(ph), -ct}));
+  }
+  Label(state, s);
+  state.counters["phantoms_per_Mray"] =
+      1e6 * static_cast<double>(s.scene->phantom_hits() - before) / state.iterations();
+}
+
 BENCHMARK(BM_TileTrace)->ArgsProduct({{0, 1, 2}, {0, 1}});
 BENCHMARK(BM_EmbreeIntersect1)->ArgsProduct({{0, 1, 2}, {0, 1}});
+BENCHMARK(BM_TileTraceFreshRays)->ArgsProduct({{0}, {0, 1}})->Iterations(2000000);
 
 }  // namespace
 }  // namespace weft

@@ -120,8 +120,12 @@ StatusOr<TileScene> TileScene::Build(const FabricGeometry& geometry, const TileS
   const double rmax = std::max(g.params().warp.radius_um, g.params().weft.radius_um);
   s.z_top_ = g.z_max_um() + 0.05 * rmax + kMarginUm;
   s.z_bottom_ = g.z_min_um() - 0.05 * rmax - kMarginUm;
-  // Single-precision hits on coordinates of size ~tile: offset well above float round-off there.
-  s.spawn_offset_ = std::max(1e-4 * rmax, 4e-6 * std::max({s.lx_, s.ly_, s.z_top_ - s.z_bottom_}));
+  // Above Embree's single-precision hit error on coordinates of size ~tile, and above the radial
+  // error of its curve intersector (measured <= 1e-5 r for genuine hits): spawned rays at 1e-4 r
+  // still re-hit at grazing exits, at 1e-3 r they did not (see docs/fabric-geometry.md).
+  // Triangles: 3e-3 r (the faceted tube is locally concave between facets at grazing exits).
+  const double rel = options.kind == TileGeometryKind::kTriangles ? 3e-3 : 1e-3;
+  s.spawn_offset_ = std::max(rel * rmax, 4e-6 * std::max({s.lx_, s.ly_, s.z_top_ - s.z_bottom_}));
   if (options.device) {
     s.device_ = options.device;
   } else {
@@ -372,7 +376,7 @@ TraceResult TileScene::Trace(const Vec3& origin, const Vec3& dir_in, double tnea
         if (q.y >= ly_) q.y -= ly_, ++hy;
         if (q.y < 0) q.y += ly_, --hy;
         // Embree's round B-spline intersector very rarely reports a hit off the tube (a phantom:
-        // ~1 in 1e5 grazing rays, tens of um away, depending on the ray origin). The exact distance
+        // ~2 in 1e6 cosine-weighted rays, tens of um away, depending on the ray origin). The exact distance
         // to the centre line exposes it; skip past it and query the same segment again.
         const double r = geometry_->yarns()[h.yarn].radius_um;
         if (kind_ == TileGeometryKind::kBSplineCurves &&

@@ -111,7 +111,8 @@ class TileScene {
   double tile_y() const { return ly_; }
   double z_top() const { return z_top_; }
   double z_bottom() const { return z_bottom_; }
-  // Recommended origin offset along the outward normal for rays leaving a yarn surface, um.
+  // Recommended origin offset along the outward normal for rays leaving a yarn surface, um:
+  // 1e-3 r (curves) or 3e-3 r (triangles), at least 4e-6 of the tile size.
   double SpawnOffset() const { return spawn_offset_; }
   size_t primitive_count() const { return primitives_; }
   size_t memory_bytes() const { return memory_bytes_; }  // our vertex/index buffers
