@@ -26,6 +26,13 @@ if(WEFT_ASAN)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer)
   add_link_options(-fsanitize=address,undefined)
 endif()
+if(WEFT_FUZZ)
+  # libFuzzer targets (tests/fuzz, docs/stability.md): coverage, ASan and UBSan on all code, UB
+  # aborts; the fuzzer's main() is linked into the fuzz targets only. Needs clang++.
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=undefined
+                      -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined)
+endif()
 
 list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
 include(WeftHelpers)

@@ -58,9 +58,11 @@ StatusOr<ConvertedThreadJob> ThreadJobFromProto(const weft::v1::JobSpec& spec) {
   const auto& fx = spec.effects();
   for (int i = 0; i < fx.band_wavelengths_nm_size(); ++i) {
     const double wl = fx.band_wavelengths_nm(i);
+    // The nearest band within 1e-9 nm (on grids finer than that, the nearest, not the last).
     size_t idx = grid->size();
     for (size_t b = 0; b < grid->size(); ++b)
-      if (std::abs((*grid)[b] - wl) < 1e-9) idx = b;
+      if (std::abs((*grid)[b] - wl) < 1e-9 && (idx == grid->size() || std::abs((*grid)[b] - wl) < std::abs((*grid)[idx] - wl)))
+        idx = b;
     if (idx == grid->size())
       return InvalidArgument("effects.band_wavelengths_nm[" + std::to_string(i) + "]",
                              "not a band of the spectral grid: " + std::to_string(wl));
