@@ -1,6 +1,7 @@
 #include "proto/convert/fabric_convert.h"
 
 #include <algorithm>
+#include <cmath>
 
 #include <google/protobuf/struct.pb.h>
 #include <google/protobuf/util/json_util.h>
@@ -115,6 +116,70 @@ StatusOr<weft::v1::FabricGeometry> ParseFabricGeometryJson(const std::string& js
     return Status(StatusCode::kInvalidArgument, JsonError("geometry", OneLine(std::string(st.message()))));
   }
   return msg;
+}
+
+// ---- Fabric jobs (owner: fabric) ----
+
+StatusOr<weft::v1::FabricJobSpec> ParseFabricJobSpecJson(const std::string& json) {
+  weft::v1::FabricJobSpec spec;
+  google::protobuf::util::JsonParseOptions opts;
+  opts.ignore_unknown_fields = false;
+  const auto st = google::protobuf::util::JsonStringToMessage(json, &spec, opts);
+  if (!st.ok()) {
+    std::string m(st.message());
+    std::replace(m.begin(), m.end(), '\n', ' ');
+    return InvalidArgument("job", "not a valid FabricJobSpec JSON: " + m);
+  }
+  if (!spec.has_geometry()) return InvalidArgument("geometry", "a fabric job needs a geometry");
+  return spec;
+}
+
+bool LooksLikeFabricJob(const std::string& json) {
+  // Cheap check on the top level: a member "geometry" at brace depth 1 (outside strings).
+  int depth = 0;
+  bool in_string = false;
+  for (size_t i = 0; i < json.size(); ++i) {
+    const char c = json[i];
+    if (in_string) {
+      if (c == '\\') ++i;
+      else if (c == '"') in_string = false;
+      continue;
+    }
+    if (c == '{') ++depth;
+    else if (c == '}') --depth;
+    else if (c == '"') {
+      if (depth == 1 && json.compare(i, 10, "\"geometry\"") == 0) return true;
+      in_string = true;
+    }
+  }
+  return false;
+}
+
+StatusOr<weft::v1::JobSpec> ThreadJobSpecForYarn(const weft::v1::FabricJobSpec& spec, const std::string& yarn) {
+  const auto& y = yarn == "warp" ? spec.geometry().warp() : spec.geometry().weft();
+  const std::string field = "geometry." + yarn + ".thread_ref";
+  if (y.thread_ref().empty()) return InvalidArgument(field, "must name one of the job's threads");
+  auto it = spec.threads().find(y.thread_ref());
+  if (it == spec.threads().end())
+    return InvalidArgument(field, "\"" + y.thread_ref() + "\" is not among the job's threads");
+  weft::v1::JobSpec job;
+  job.set_description("thread " + y.thread_ref() + " of a fabric job");
+  *job.mutable_thread() = it->second;
+  if (spec.has_spectral_grid()) *job.mutable_spectral_grid() = spec.spectral_grid();
+  if (spec.has_thread_grid()) *job.mutable_output_grid() = spec.thread_grid();
+  if (spec.has_thread_accuracy()) *job.mutable_accuracy() = spec.thread_accuracy();
+  if (spec.has_seed()) job.set_seed(spec.seed());
+  job.set_forced_exits(spec.has_forced_exits() ? spec.forced_exits() : 2);
+  return job;
+}
+
+StatusOr<BrdfGrid> FabricGridFromResolution(double res, const std::string& field) {
+  if (!(std::isfinite(res) && res >= 1 && res <= 90))
+    return InvalidArgument(field, "must be in [1, 90] degrees, got " + std::to_string(res));
+  const double n = 90.0 / res;
+  if (std::abs(n - std::round(n)) > 1e-9) return InvalidArgument(field, "must divide 90 exactly");
+  const int k = static_cast<int>(std::round(n));
+  return BrdfGrid::FabricGrid(k, 4 * k);
 }
 
 }  // namespace weft::convert

@@ -7,9 +7,11 @@
 #include <string>
 
 #include "core/base/status.h"
+#include "core/brdf/tabulated_brdf.h"
 #include "core/weave/fabric.h"
 #include "core/weave/tube.h"
 #include "weft/v1/fabric.pb.h"
+#include "weft/v1/job.pb.h"
 
 namespace weft::convert {
 
@@ -29,5 +31,21 @@ StatusOr<FabricGeometry> BuildFabricGeometry(const FabricGeometrySpec& spec,
 // fabric job will have; its other members are ignored here). Unknown fields inside the geometry
 // are errors.
 StatusOr<weft::v1::FabricGeometry> ParseFabricGeometryJson(const std::string& json);
+
+// ---- Fabric jobs (owner: fabric; docs/fabric.md) ----
+
+// Parses a fabric job file (Protobuf JSON mapping of FabricJobSpec; unknown fields are errors).
+StatusOr<weft::v1::FabricJobSpec> ParseFabricJobSpecJson(const std::string& json);
+
+// True if the JSON text looks like a fabric job (a top-level "geometry" member), for dispatch.
+bool LooksLikeFabricJob(const std::string& json);
+
+// The thread job of one yarn system: the spec named by `thread_ref` with the job's spectral grid,
+// thread grid, thread accuracy, seed and forced exits. Errors name "geometry.warp.thread_ref" etc.
+StatusOr<weft::v1::JobSpec> ThreadJobSpecForYarn(const weft::v1::FabricJobSpec& spec, const std::string& yarn);
+
+// The fabric grid of a resolution in degrees (divides 90): res-degree bins, incidence [0, 90],
+// outgoing [0, 180], azimuths over [0, 360].
+StatusOr<BrdfGrid> FabricGridFromResolution(double resolution_deg, const std::string& field);
 
 }  // namespace weft::convert
