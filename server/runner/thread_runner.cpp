@@ -116,6 +116,7 @@ class ThreadPreparedJob final : public PreparedJob {
         .Int("vsf_theta_bins", j.vsf_theta_bins).Int("vsf_phi_bins", j.vsf_phi_bins)
         .Int("vsf_psi_bins", j.vsf_psi_bins).Int("loop_subsamples", j.loop_subsamples)
         .Bool("fold_symmetries", j.fold_symmetries)
+        .Int("forced_exits", j.forced_exits)
         .Int("photons_per_task", static_cast<int64_t>(per_task_))
         .End();
     auto key = e.CacheKey();

@@ -96,10 +96,28 @@ TEST(ThreadRunner, PlanAndCacheKey) {
   auto thicker = Spec(10000, 1);
   thicker.mutable_thread()->set_radius_um(61);
   EXPECT_NE(Prepare(thicker, 4096)->cache_key(), j->cache_key());
+  auto forced = Spec(10000, 1);
+  forced.set_forced_exits(5);
+  EXPECT_NE(Prepare(forced, 4096)->cache_key(), j->cache_key());
   // Defaults filled in: an explicit default equals the unset field.
   auto explicit_default = Spec(10000, 1);
   explicit_default.mutable_thread()->mutable_surface()->set_roughness(0.3);
   EXPECT_EQ(Prepare(explicit_default, 4096)->cache_key(), j->cache_key());
+}
+
+// Tripwire: the cache key (thread_runner.cpp, ThreadPreparedJob::Init) encodes every field of the
+// engine's job that affects a result. When one of these structs changes, check that every new
+// field that changes results is encoded (or a stale result would be served for a new setting),
+// then update the sizes here.
+constexpr size_t kThreadJobSize = 376, kThreadModelSize = 64, kThreadBandSize = 40, kThreadSurfaceSize = 24,
+                 kThreadEffectsSize = 32, kThreadAccuracySize = 24;  // x86-64, libstdc++
+TEST(ThreadRunner, CacheKeyCoversTheEngineJob) {
+  EXPECT_EQ(sizeof(thread::ThreadJob), kThreadJobSize) << "thread::ThreadJob changed";
+  EXPECT_EQ(sizeof(thread::ThreadModel), kThreadModelSize) << "thread::ThreadModel changed";
+  EXPECT_EQ(sizeof(thread::ThreadBand), kThreadBandSize) << "thread::ThreadBand changed";
+  EXPECT_EQ(sizeof(thread::ThreadSurface), kThreadSurfaceSize) << "thread::ThreadSurface changed";
+  EXPECT_EQ(sizeof(thread::ThreadEffects), kThreadEffectsSize) << "thread::ThreadEffects changed";
+  EXPECT_EQ(sizeof(thread::ThreadAccuracy), kThreadAccuracySize) << "thread::ThreadAccuracy changed";
 }
 
 TEST(ThreadRunner, InvalidSpecNamesTheFieldUnderSpec) {
