@@ -1,11 +1,13 @@
 # End-to-end tests: a real weftd process on a loopback port (WEFTD_PATH), generated stubs.
+# e2e_service_test: a few seconds (label e2e); e2e_durability_test restarts servers and waits for
+# shutdowns, ~15 s (label slow; weft_test takes one label word per test here).
 foreach(t service_test durability_test)
   if(t STREQUAL "durability_test")
-    set(labels "e2e;slow")
+    set(label slow)
   else()
-    set(labels "e2e")
+    set(label e2e)
   endif()
-  weft_test(e2e_${t} SOURCES ${t}.cpp LIBS weft_runner weft_spec weft_io weft_proto gRPC::grpc++ LABELS ${labels}
+  weft_test(e2e_${t} SOURCES ${t}.cpp LIBS weft_runner weft_spec weft_io weft_proto gRPC::grpc++ LABELS ${label}
             TIMEOUT 300)
   target_compile_definitions(e2e_${t} PRIVATE WEFTD_PATH="$<TARGET_FILE:weftd>")
   add_dependencies(e2e_${t} weftd)
