@@ -1,6 +1,8 @@
 #include "core/io/exr_brdf.h"
 
 #include <cstdio>
+#include <cstring>
+#include <stdexcept>
 #include <exception>
 #include <filesystem>
 #include <set>
@@ -10,6 +12,7 @@
 #include <ImfChannelList.h>
 #include <ImfFrameBuffer.h>
 #include <ImfHeader.h>
+#include <ImfIO.h>
 #include <ImfInputFile.h>
 #include <ImfIntAttribute.h>
 #include <ImfOutputFile.h>
@@ -117,6 +120,8 @@ Status WriteImpl(const TabulatedBrdf& brdf, const std::string& path) {
   return Status::Ok();
 }
 
+StatusOr<TabulatedBrdf> ReadFromInput(Imf::InputFile& in, const std::string& path);
+
 StatusOr<TabulatedBrdf> ReadImpl(const std::string& path) {
   std::error_code ec;
   if (!fs::is_regular_file(path, ec)) return NotFound(path + ": no such file");
@@ -124,6 +129,11 @@ StatusOr<TabulatedBrdf> ReadImpl(const std::string& path) {
     return InvalidArgument(path, "not an OpenEXR file");
   }
   Imf::InputFile in(path.c_str());
+  return ReadFromInput(in, path);
+}
+
+// The header and pixels of an opened file; `path` names the source in messages.
+StatusOr<TabulatedBrdf> ReadFromInput(Imf::InputFile& in, const std::string& path) {
   const Imf::Header& h = in.header();
 
   // Ours?
@@ -258,6 +268,46 @@ StatusOr<TabulatedBrdf> ReadBrdfExr(const std::string& path) {
     return ReadImpl(path);
   } catch (const std::exception& e) {
     return DataLoss(path + ": " + e.what());
+  }
+}
+
+namespace {
+
+// An OpenEXR input stream over bytes in memory (not owned; they outlive the stream).
+class MemoryIStream final : public Imf::IStream {
+ public:
+  MemoryIStream(const std::string& bytes, const std::string& label)
+      : Imf::IStream(label.c_str()), bytes_(bytes) {}
+  bool read(char c[], int n) override {
+    if (n < 0 || pos_ + static_cast<uint64_t>(n) > bytes_.size()) {
+      throw std::runtime_error("unexpected end of data");
+    }
+    std::memcpy(c, bytes_.data() + pos_, static_cast<size_t>(n));
+    pos_ += static_cast<uint64_t>(n);
+    return pos_ < bytes_.size();
+  }
+  uint64_t tellg() override { return pos_; }
+  void seekg(uint64_t pos) override { pos_ = pos; }
+
+ private:
+  const std::string& bytes_;
+  uint64_t pos_ = 0;
+};
+
+}  // namespace
+
+StatusOr<TabulatedBrdf> ReadBrdfExrFromMemory(const std::string& bytes, const std::string& label) {
+  try {
+    if (bytes.size() < 4 || static_cast<unsigned char>(bytes[0]) != 0x76 ||
+        static_cast<unsigned char>(bytes[1]) != 0x2f || static_cast<unsigned char>(bytes[2]) != 0x31 ||
+        static_cast<unsigned char>(bytes[3]) != 0x01) {
+      return InvalidArgument(label, "not an OpenEXR file");
+    }
+    MemoryIStream stream(bytes, label);
+    Imf::InputFile in(stream);
+    return ReadFromInput(in, label);
+  } catch (const std::exception& e) {
+    return DataLoss(label + ": " + e.what());
   }
 }
 

@@ -32,6 +32,10 @@ Status WriteBrdfExr(const TabulatedBrdf& brdf, const std::string& path);
 // Reads a file written by WriteBrdfExr (any later writer of format version 1).
 StatusOr<TabulatedBrdf> ReadBrdfExr(const std::string& path);
 
+// The same from the bytes of such a file held in memory (e.g. downloaded from weftd);
+// `label` names the source in error messages. Same error codes as ReadBrdfExr (no NOT_FOUND).
+StatusOr<TabulatedBrdf> ReadBrdfExrFromMemory(const std::string& bytes, const std::string& label);
+
 // Channel name of one band: "f.550nm" (values) or "err.550nm" (standard errors).
 std::string BrdfChannelName(double wavelength_nm, bool error);
 
