@@ -151,7 +151,12 @@ int RunMediumCommand(const Args& args) {
   }
   if (!grid.ok()) return BadInput(kName, grid.status().message());
 
-  auto optics = ComputeMediumOptics(*desc, *grid);
+  MediumComputeOptions options;
+  const auto threads = args.GetInt("threads");
+  if (!threads) return kExitBadInput;
+  if (*threads < 1 || *threads > 256) return BadInput(kName, "--threads: must be in [1, 256], got " + args.Get("threads"));
+  options.threads = static_cast<int>(*threads);
+  auto optics = ComputeMediumOptics(*desc, *grid, options);
   if (!optics.ok()) {
     if (optics.status().code() == StatusCode::kInvalidArgument) return BadInput(kName, optics.status().message());
     std::cerr << "weft " << kName << ": " << optics.status().ToString() << "\n";
@@ -169,10 +174,11 @@ Command MakeMediumCommand() {
   Command c;
   c.name = kName;
   c.summary = "show a medium's per-band optics (sigma_s, sigma_a, sigma_t, albedo, g, mean free path)";
-  c.usage = "weft medium FILE.json [--json] [--bands 450,550,650]";
+  c.usage = "weft medium FILE.json [--json] [--bands 450,550,650] [--threads N]";
   c.flags = {
       {"json", false, "print JSON instead of a table", ""},
       {"bands", true, "comma-separated band centres in nm (default: the file's spectral_grid, else 390..710 step 10)", ""},
+      {"threads", true, "worker threads for the bands (same result for any count)", "1"},
   };
   c.run = RunMediumCommand;
   return c;

@@ -5,6 +5,8 @@
 #include <cmath>
 #include <cstdio>
 #include <limits>
+#include <optional>
+#include <thread>
 
 #include "core/base/math.h"
 #include "core/mie/mie.h"
@@ -268,10 +270,131 @@ Status ValidateMedium(const MediumDescription& medium, const std::string& field)
   return Status::Ok();
 }
 
+// One band: everything ComputeMediumOptics reports for grid[b]. Reentrant; `stats` is the caller's.
+static StatusOr<BandOptics> ComputeBand(const MediumDescription& medium, const SpectralGrid& grid,
+                                        size_t b, const MediumComputeOptions& options,
+                                        MediumStats* stats) {
+  const std::string& field = options.field;
+  MieCounter counter(stats);
+  const double nh = medium.host_index;
+  const double wl = grid[b];
+  BandOptics band;
+  band.band_index = b;
+  band.wavelength_nm = wl;
+  const double mua_host = medium.host_absorption_per_um(wl);
+  WEFT_RETURN_IF_ERROR(CheckSpectrumValue(mua_host, wl, field + ".host_absorption_per_um", false));
+
+  if (medium.direct) {
+    const DirectOptics& d = *medium.direct;
+    const double ss = d.sigma_s_per_um(wl), sa = d.sigma_a_per_um(wl), g = d.g(wl);
+    WEFT_RETURN_IF_ERROR(CheckSpectrumValue(ss, wl, field + ".direct.sigma_s_per_um", false));
+    WEFT_RETURN_IF_ERROR(CheckSpectrumValue(sa, wl, field + ".direct.sigma_a_per_um", false));
+    if (!std::isfinite(g) || !(g > -1.0 && g < 1.0)) {
+      return InvalidArgument(field + ".direct.g", "must be in (-1, 1) at every band, got " + AtBand(g, wl));
+    }
+    band.sigma_s = ss;
+    band.sigma_a = sa + mua_host;
+    band.phase = std::make_shared<HenyeyGreensteinPhase>(g);
+  } else {
+    band.sigma_a = mua_host;
+    std::vector<TabulatedPhase> tables;
+    std::vector<double> table_weights;
+    for (size_t i = 0; i < medium.particles.size(); ++i) {
+      const ParticlePopulation& p = medium.particles[i];
+      const std::string f = field + ".particles[" + std::to_string(i) + "]";
+      const double np = p.n(wl), kp = p.k(wl);
+      WEFT_RETURN_IF_ERROR(CheckSpectrumValue(np, wl, f + ".n", true));
+      WEFT_RETURN_IF_ERROR(CheckSpectrumValue(kp, wl, f + ".k", false));
+      const std::complex<double> m(np / nh, kp / nh);
+      auto quad = SolveSizes(p, m, nh, wl, options.lognormal_rel_tolerance,
+                             options.tabulation.tolerance, f, &counter);
+      if (!quad.ok()) return quad.status();
+      const std::vector<NodeOptics>* nodes = &quad->nodes;
+      double c_sca = 0, c_abs = 0, g_num = 0, x_num = 0;
+      for (const auto& n : *nodes) {
+        c_sca += n.w * n.c_sca;
+        c_abs += n.w * n.c_abs;
+        g_num += n.w * n.c_sca * n.g;
+        x_num += n.w * n.c_sca * n.x;
+      }
+      const double number = p.concentration.kind == Concentration::Kind::kNumberDensity
+                                ? p.concentration.value
+                                : NumberDensityFromVolumeFraction(p.size, p.concentration.value);
+      PopulationBand pb;
+      pb.number_density_per_um3 = number;
+      pb.relative_index = m;
+      pb.size_parameter = kTwoPi * nh *
+                          (p.size.kind == ParticleSize::Kind::kMonodisperse ? p.size.radius_um
+                                                                             : p.size.median_radius_um) /
+                          (wl * 1e-3);
+      pb.sigma_s = number * c_sca;
+      pb.sigma_a = number * c_abs;
+      pb.g = c_sca > 0 ? g_num / c_sca : 0.0;
+      band.sigma_s += pb.sigma_s;
+      band.sigma_a += pb.sigma_a;
+      band.populations.push_back(pb);
+      if (!(pb.sigma_s > 0)) continue;  // m = 1: no scattering, no phase function
+
+      // The size-averaged Mie phase function, weighted by each node's C_sca, on the nodes of the
+      // level where it converged.
+      std::vector<const NodeOptics*> scat;
+      double c_sca_phase = 0;
+      for (size_t j = 0; j < nodes->size(); j += quad->phase_stride) {
+        const NodeOptics& n = (*nodes)[j];
+        if (n.w * n.c_sca > 1e-9 * c_sca) {
+          scat.push_back(&n);
+          c_sca_phase += n.w * n.c_sca;
+        }
+      }
+      auto source = [&](const std::vector<double>& mus, std::vector<double>* values) -> Status {
+        values->assign(mus.size(), 0.0);
+        for (const NodeOptics* n : scat) {
+          counter.CountAngles(static_cast<long long>(mus.size()));
+          const double w = n->w * n->c_sca / c_sca_phase;
+          for (size_t j = 0; j < mus.size(); ++j) (*values)[j] += w * n->coef->Phase(mus[j]);
+        }
+        return Status::Ok();
+      };
+      TabulationOptions topt = options.tabulation;
+      // Resolve the lobes (angular spacing ~ pi / x) from the start, at the scattering-weighted
+      // mean x (size averaging smooths the lobes of the other sizes; refinement adds the rest).
+      const double x_eff = x_num / c_sca;
+      topt.initial_intervals = std::max(topt.initial_intervals,
+                                        static_cast<int>(std::min(8.0 * x_eff, topt.max_nodes / 4.0)));
+      auto table = TabulatedPhase::FromFunction(source, topt);
+      if (!table.ok()) {
+        return Status(table.status().code(),
+                      f + ": phase function at " + Num(wl) + " nm: " + table.status().message());
+      }
+      ++stats->phase_tables;
+      tables.push_back(std::move(*table));
+      table_weights.push_back(pb.sigma_s);
+    }
+    if (tables.size() == 1) {
+      band.phase = std::make_shared<TabulatedPhase>(std::move(tables[0]));
+    } else if (tables.size() > 1) {
+      std::vector<const TabulatedPhase*> ptrs;
+      for (const auto& t : tables) ptrs.push_back(&t);
+      auto mixed = TabulatedPhase::Mix(ptrs, table_weights);
+      if (!mixed.ok()) return mixed.status();
+      band.phase = std::make_shared<TabulatedPhase>(std::move(*mixed));
+    } else {
+      band.phase = std::make_shared<IsotropicPhase>();
+    }
+  }
+  band.sigma_t = band.sigma_s + band.sigma_a;
+  band.albedo = band.sigma_t > 0 ? band.sigma_s / band.sigma_t : 0.0;
+  band.g = band.sigma_s > 0 ? band.phase->MeanCosine() : 0.0;
+  return band;
+}
+
 StatusOr<MediumOptics> ComputeMediumOptics(const MediumDescription& medium, const SpectralGrid& grid,
                                            const MediumComputeOptions& options) {
   const std::string& field = options.field;
   WEFT_RETURN_IF_ERROR(ValidateMedium(medium, field));
+  if (options.threads < 1 || options.threads > 256) {
+    return InvalidArgument("threads", "must be in [1, 256], got " + std::to_string(options.threads));
+  }
   if (!(options.lognormal_rel_tolerance >= 1e-10 && options.lognormal_rel_tolerance <= 1e-2)) {
     return InvalidArgument("lognormal_rel_tolerance",
                            "must be in [1e-10, 1e-2], got " + Num(options.lognormal_rel_tolerance));
@@ -294,118 +417,31 @@ StatusOr<MediumOptics> ComputeMediumOptics(const MediumDescription& medium, cons
 
   MediumOptics out;
   out.grid = grid;
-  MieCounter counter(&out.stats);
-  const double nh = medium.host_index;
-  for (size_t b : bands) {
-    const double wl = grid[b];
-    BandOptics band;
-    band.band_index = b;
-    band.wavelength_nm = wl;
-    const double mua_host = medium.host_absorption_per_um(wl);
-    WEFT_RETURN_IF_ERROR(CheckSpectrumValue(mua_host, wl, field + ".host_absorption_per_um", false));
-
-    if (medium.direct) {
-      const DirectOptics& d = *medium.direct;
-      const double ss = d.sigma_s_per_um(wl), sa = d.sigma_a_per_um(wl), g = d.g(wl);
-      WEFT_RETURN_IF_ERROR(CheckSpectrumValue(ss, wl, field + ".direct.sigma_s_per_um", false));
-      WEFT_RETURN_IF_ERROR(CheckSpectrumValue(sa, wl, field + ".direct.sigma_a_per_um", false));
-      if (!std::isfinite(g) || !(g > -1.0 && g < 1.0)) {
-        return InvalidArgument(field + ".direct.g", "must be in (-1, 1) at every band, got " + AtBand(g, wl));
-      }
-      band.sigma_s = ss;
-      band.sigma_a = sa + mua_host;
-      band.phase = std::make_shared<HenyeyGreensteinPhase>(g);
-    } else {
-      band.sigma_a = mua_host;
-      std::vector<TabulatedPhase> tables;
-      std::vector<double> table_weights;
-      for (size_t i = 0; i < medium.particles.size(); ++i) {
-        const ParticlePopulation& p = medium.particles[i];
-        const std::string f = field + ".particles[" + std::to_string(i) + "]";
-        const double np = p.n(wl), kp = p.k(wl);
-        WEFT_RETURN_IF_ERROR(CheckSpectrumValue(np, wl, f + ".n", true));
-        WEFT_RETURN_IF_ERROR(CheckSpectrumValue(kp, wl, f + ".k", false));
-        const std::complex<double> m(np / nh, kp / nh);
-        auto quad = SolveSizes(p, m, nh, wl, options.lognormal_rel_tolerance,
-                               options.tabulation.tolerance, f, &counter);
-        if (!quad.ok()) return quad.status();
-        const std::vector<NodeOptics>* nodes = &quad->nodes;
-        double c_sca = 0, c_abs = 0, g_num = 0, x_num = 0;
-        for (const auto& n : *nodes) {
-          c_sca += n.w * n.c_sca;
-          c_abs += n.w * n.c_abs;
-          g_num += n.w * n.c_sca * n.g;
-          x_num += n.w * n.c_sca * n.x;
-        }
-        const double number = p.concentration.kind == Concentration::Kind::kNumberDensity
-                                  ? p.concentration.value
-                                  : NumberDensityFromVolumeFraction(p.size, p.concentration.value);
-        PopulationBand pb;
-        pb.number_density_per_um3 = number;
-        pb.relative_index = m;
-        pb.size_parameter = kTwoPi * nh *
-                            (p.size.kind == ParticleSize::Kind::kMonodisperse ? p.size.radius_um
-                                                                               : p.size.median_radius_um) /
-                            (wl * 1e-3);
-        pb.sigma_s = number * c_sca;
-        pb.sigma_a = number * c_abs;
-        pb.g = c_sca > 0 ? g_num / c_sca : 0.0;
-        band.sigma_s += pb.sigma_s;
-        band.sigma_a += pb.sigma_a;
-        band.populations.push_back(pb);
-        if (!(pb.sigma_s > 0)) continue;  // m = 1: no scattering, no phase function
-
-        // The size-averaged Mie phase function, weighted by each node's C_sca, on the nodes of the
-        // level where it converged.
-        std::vector<const NodeOptics*> scat;
-        double c_sca_phase = 0;
-        for (size_t j = 0; j < nodes->size(); j += quad->phase_stride) {
-          const NodeOptics& n = (*nodes)[j];
-          if (n.w * n.c_sca > 1e-9 * c_sca) {
-            scat.push_back(&n);
-            c_sca_phase += n.w * n.c_sca;
-          }
-        }
-        auto source = [&](const std::vector<double>& mus, std::vector<double>* values) -> Status {
-          values->assign(mus.size(), 0.0);
-          for (const NodeOptics* n : scat) {
-            counter.CountAngles(static_cast<long long>(mus.size()));
-            const double w = n->w * n->c_sca / c_sca_phase;
-            for (size_t j = 0; j < mus.size(); ++j) (*values)[j] += w * n->coef->Phase(mus[j]);
-          }
-          return Status::Ok();
-        };
-        TabulationOptions topt = options.tabulation;
-        // Resolve the lobes (angular spacing ~ pi / x) from the start, at the scattering-weighted
-        // mean x (size averaging smooths the lobes of the other sizes; refinement adds the rest).
-        const double x_eff = x_num / c_sca;
-        topt.initial_intervals = std::max(topt.initial_intervals,
-                                          static_cast<int>(std::min(8.0 * x_eff, topt.max_nodes / 4.0)));
-        auto table = TabulatedPhase::FromFunction(source, topt);
-        if (!table.ok()) {
-          return Status(table.status().code(),
-                        f + ": phase function at " + Num(wl) + " nm: " + table.status().message());
-        }
-        ++out.stats.phase_tables;
-        tables.push_back(std::move(*table));
-        table_weights.push_back(pb.sigma_s);
-      }
-      if (tables.size() == 1) {
-        band.phase = std::make_shared<TabulatedPhase>(std::move(tables[0]));
-      } else if (tables.size() > 1) {
-        std::vector<const TabulatedPhase*> ptrs;
-        for (const auto& t : tables) ptrs.push_back(&t);
-        auto mixed = TabulatedPhase::Mix(ptrs, table_weights);
-        if (!mixed.ok()) return mixed.status();
-        band.phase = std::make_shared<TabulatedPhase>(std::move(*mixed));
-      } else {
-        band.phase = std::make_shared<IsotropicPhase>();
-      }
+  // Bands are independent: workers take the next band index from a shared counter and write only
+  // their own slot, so the result (and the first error, in band order) does not depend on the
+  // number of threads.
+  std::vector<std::optional<StatusOr<BandOptics>>> results(bands.size());
+  std::vector<MediumStats> stats(bands.size());
+  std::atomic<size_t> next{0};
+  auto work = [&] {
+    for (size_t i = next.fetch_add(1); i < bands.size(); i = next.fetch_add(1)) {
+      results[i].emplace(ComputeBand(medium, grid, bands[i], options, &stats[i]));
     }
-    band.sigma_t = band.sigma_s + band.sigma_a;
-    band.albedo = band.sigma_t > 0 ? band.sigma_s / band.sigma_t : 0.0;
-    band.g = band.sigma_s > 0 ? band.phase->MeanCosine() : 0.0;
-    out.bands.push_back(std::move(band));
+  };
+  const int threads = std::max(1, std::min<int>(options.threads, static_cast<int>(bands.size())));
+  if (threads == 1) {
+    work();
+  } else {
+    std::vector<std::thread> pool;
+    for (int t = 0; t < threads; ++t) pool.emplace_back(work);
+    for (auto& t : pool) t.join();
+  }
+  for (size_t i = 0; i < bands.size(); ++i) {
+    if (!results[i]->ok()) return results[i]->status();
+    out.bands.push_back(std::move(**results[i]));
+    out.stats.mie_calls += stats[i].mie_calls;
+    out.stats.mie_angles += stats[i].mie_angles;
+    out.stats.phase_tables += stats[i].phase_tables;
   }
   return out;
 }

@@ -20,7 +20,8 @@
 // Errors name the input by its JSON path under `field` (default "medium"), e.g.
 // "medium.particles[0].radius_um: must be > 0, got -1".
 // Thread safety: descriptions and results are values; BandOptics::phase is immutable and may be
-// shared by any number of threads. ComputeMediumOptics is reentrant.
+// shared by any number of threads. ComputeMediumOptics is reentrant and may run its bands on
+// several threads (MediumComputeOptions::threads) with identical results.
 #pragma once
 
 #include <complex>
@@ -117,6 +118,9 @@ struct MediumComputeOptions {
   // than this between levels (docs/medium.md); in [1e-10, 1e-2].
   double lognormal_rel_tolerance = 1e-6;
   std::string field = "medium";  // JSON path prefix used in error messages
+  // Worker threads for the bands (each band is independent); the result is identical for any
+  // count. In [1, 256].
+  int threads = 1;
 };
 
 // Checks everything that does not depend on the wavelength grid.

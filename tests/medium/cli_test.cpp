@@ -56,6 +56,14 @@ TEST(MediumCli, JsonHasEveryBandAndQuantity) {
   EXPECT_EQ(r.out.find('\n'), r.out.size() - 1);  // one line
 }
 
+TEST(MediumCli, ThreadsDoNotChangeTheOutput) {
+  const std::string args = "medium " + Example("air-bubbles.json") + " --json --bands 400,500,600,700";
+  const RunResult one = Weft(args + " --threads 1"), two = Weft(args + " --threads 2");
+  ASSERT_EQ(one.code, 0) << one.out;
+  EXPECT_EQ(one.out, two.out);
+  EXPECT_EQ(Weft(args + " --threads 0").code, 2);
+}
+
 TEST(MediumCli, BadInputIsOneLineNamingTheFieldAndExit2) {
   const std::string bad = WriteTemp("bad_radius.json",
       R"({"particles": [{"n": {"values": [1.5]}, "radius_um": -1, "volume_fraction": 0.01}]})");

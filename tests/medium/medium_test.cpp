@@ -349,3 +349,42 @@ TEST(Medium, LogNormalAgreesWithTheMieModulesIndependentQuadrature) {
 
 }  // namespace
 }  // namespace weft
+
+namespace weft {
+namespace {
+
+TEST(Medium, ThreadsGiveIdenticalResults) {
+  MediumDescription m;
+  m.particles.push_back(Mono(1.53, 0.001, 0.3, 0.01));
+  ParticlePopulation ln = Mono(1.0, 0.0, 0.0, 0.005);
+  ln.size.kind = ParticleSize::Kind::kLogNormal;
+  ln.size.median_radius_um = 0.2;
+  ln.size.sigma_g = 1.4;
+  m.particles.push_back(ln);
+  const SpectralGrid grid = Grid({400, 450, 500, 550, 600, 650, 700});
+  MediumComputeOptions one, two;
+  two.threads = 2;
+  const MediumOptics a = Compute(m, grid, one), b = Compute(m, grid, two);
+  ASSERT_EQ(a.bands.size(), b.bands.size());
+  EXPECT_EQ(a.stats.mie_calls, b.stats.mie_calls);
+  EXPECT_EQ(a.stats.mie_angles, b.stats.mie_angles);
+  for (size_t i = 0; i < a.bands.size(); ++i) {
+    EXPECT_EQ(a.bands[i].band_index, b.bands[i].band_index);
+    EXPECT_EQ(a.bands[i].sigma_s, b.bands[i].sigma_s);
+    EXPECT_EQ(a.bands[i].sigma_a, b.bands[i].sigma_a);
+    EXPECT_EQ(a.bands[i].g, b.bands[i].g);
+    for (double mu : {-1.0, 0.0, 0.77, 1.0}) EXPECT_EQ(a.bands[i].phase->Eval(mu), b.bands[i].phase->Eval(mu));
+    EXPECT_EQ(a.bands[i].phase->SampleCosTheta(0.123), b.bands[i].phase->SampleCosTheta(0.123));
+  }
+  // An error is reported the same way (the first failing band in order) whatever the threads.
+  MediumDescription bad = m;
+  bad.particles[0].k = *Spectrum::FromSamples({400, 700}, {0.01, -0.01});
+  const Status e1 = ComputeMediumOptics(bad, grid, one).status(), e2 = ComputeMediumOptics(bad, grid, two).status();
+  EXPECT_FALSE(e1.ok());
+  EXPECT_EQ(e1.message(), e2.message());
+  two.threads = 0;
+  EXPECT_EQ(ComputeMediumOptics(m, grid, two).status().message(), "threads: must be in [1, 256], got 0");
+}
+
+}  // namespace
+}  // namespace weft
