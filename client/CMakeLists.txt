@@ -1,3 +1,6 @@
+# weft_client (client/lib): the C++ client of weftd, used by the remote commands.
+add_subdirectory(lib)
+
 # The weft CLI. Each cli/cmd_*.cpp registers one subcommand (WEFT_CLI_COMMAND); adding a file is
 # all it takes to add a command. The client library (issue "The client library") joins here.
 file(GLOB WEFT_CLI_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cli/*.cpp)
@@ -16,7 +19,10 @@ endforeach()
 if(TARGET weft_spec)
   list(APPEND core_libs weft_spec)
 endif()
-target_link_libraries(weft_cli_lib PUBLIC ${core_libs} weft_proto)
+target_link_libraries(weft_cli_lib PUBLIC ${core_libs} weft_proto weft_client)
 add_executable(weft cli/main.cpp)
 # Whole-archive so the self-registering commands are linked in.
-target_link_libraries(weft PRIVATE -Wl,--whole-archive weft_cli_lib -Wl,--no-whole-archive ${core_libs} weft_proto)
+target_link_libraries(weft PRIVATE -Wl,--whole-archive weft_cli_lib -Wl,--no-whole-archive ${core_libs} weft_proto weft_client)
+
+# The renderer example (examples/render_scene) builds with the client library.
+add_subdirectory(${PROJECT_SOURCE_DIR}/examples/render_scene ${PROJECT_BINARY_DIR}/examples/render_scene)
