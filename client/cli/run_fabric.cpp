@@ -323,8 +323,11 @@ int RunFabricJob(const Args& args, const std::string& json, const std::string& s
       return kExitIo;
     }
   }
-  std::printf("fabric: %llu rays in %.1f s on %d thread(s); thread jobs computed: %d\n",
-              static_cast<unsigned long long>(mc->counters.rays), mc->seconds, threads, cache.misses());
+  std::printf("fabric: %llu rays in %.1f s on %d thread(s); thread jobs computed: %d (%.1f s); energy-weighted "
+              "relative error of the fabric table, worst band: %.2f%%\n",
+              static_cast<unsigned long long>(mc->counters.rays), mc->seconds, threads, cache.misses(),
+              thread_seconds.empty() ? 0.0 : thread_seconds[0],
+              100 * table->metadata().error_estimates.at("energy_weighted_rel_error_worst_band"));
   std::printf("wrote %s, %s, %s, %s, %s\n", (out / "brdf.exr").c_str(), (out / "brdf-averaging.exr").c_str(),
               (out / "summary.json").c_str(), (out / "validation.png").c_str(), (out / "polar.png").c_str());
   return kExitOk;

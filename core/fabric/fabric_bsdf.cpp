@@ -103,7 +103,7 @@ void TraceCell(const TileScene& scene, const ThreadSampler& warp, const ThreadSa
                size_t K, const FabricMcOptions& o, size_t cell, CellTally* tally) {
   const size_t n_pi = grid.phi_in.bins(), n_po = grid.phi_out.bins();
   const size_t ti = cell / n_pi, pi = cell % n_pi;
-  const double c0 = std::cos(grid.theta_in.edges()[ti]), c1 = std::cos(grid.theta_in.edges()[ti + 1]);
+  const double s0 = Sqr(std::sin(grid.theta_in.edges()[ti])), s1 = Sqr(std::sin(grid.theta_in.edges()[ti + 1]));
   const double p0 = grid.phi_in.edges()[pi], p1 = grid.phi_in.edges()[pi + 1];
   tally->sum.assign(grid.outgoing_bins() * K, 0.0);
   tally->sum2.assign(grid.outgoing_bins() * K, 0.0);
@@ -115,10 +115,11 @@ void TraceCell(const TileScene& scene, const ThreadSampler& warp, const ThreadSa
   const double off = scene.SpawnOffset();
   for (uint64_t n = 0; n < o.photons_per_cell; ++n) {
     ++c.rays;
-    // Step 1: incident direction uniform in solid angle over the cell; origin above the tile.
-    const double ct = c0 + (c1 - c0) * rng.Uniform();
+    // Step 1: incident direction uniform in projected solid angle over the cell (sin^2 theta
+    // uniform: the flux of a uniform radiance), origin uniform above the tile.
+    const double sin2 = s0 + (s1 - s0) * rng.Uniform();
+    const double st = std::sqrt(sin2), ct = SafeSqrt(1 - sin2);
     const double ph = p0 + (p1 - p0) * rng.Uniform();
-    const double st = SafeSqrt(1 - ct * ct);
     const Vec3 wi(st * std::cos(ph), st * std::sin(ph), ct);
     Vec3 pos(rng.Uniform() * scene.tile_x(), rng.Uniform() * scene.tile_y(), scene.z_top() + 1.0);
     Vec3 dir = -wi;

@@ -5,7 +5,12 @@
 // warp, y along the weft. wi over the upper hemisphere, wo over the whole sphere (theta_o > pi/2:
 // transmission). Stored quantity: the ordinary BSDF f(wi, wo) = dL_o / (L_i |cos theta_i| d wi) [1/sr],
 // so f |cos theta_o| integrated over a hemisphere is the reflectance / transmittance. Values are
-// averages over the grid's cells (both directions uniform in solid angle over their cell).
+// flux-weighted averages over the grid's cells: both directions weighted by |cos theta| d omega
+// (projected solid angle) over their cell,
+//     f(cell_i, cell_o) = integral_i integral_o f |cos theta_i| |cos theta_o| / (Omega_perp,i Omega_perp,o),
+// which is symmetric under swapping the cells, so reciprocity holds cell by cell (a solid-angle
+// average over wi would not be: cos theta varies strongly inside coarse cells). The averaging model
+// evaluates at cell centres.
 //
 // Thread safety: pure functions of their inputs; RunFabricMonteCarlo uses options.threads worker
 // threads internally, and its result does not depend on that number.
@@ -71,7 +76,7 @@ struct FabricMcResult {
 };
 
 // Algorithm 2, Monte Carlo over the 3-D weave (docs/fabric.md). For every incident cell, rays with wi
-// uniform in solid angle over the cell start at uniformly random points above the tile and travel
+// uniform in projected solid angle over the cell start at uniformly random points above the tile and travel
 // along -wi through the periodic tile (TileScene::Trace wraps them sideways). At a yarn hit the
 // yarn's ThreadSampler draws an exit point on the local cylinder and an exit direction, with per-band
 // weight factors; the ray continues from there. A ray that leaves through the top is reflected, the

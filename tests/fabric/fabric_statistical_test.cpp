@@ -71,24 +71,27 @@ ZStats ReciprocityZ(double radius, double count) {
   return z;
 }
 
-TEST(FabricMcStatistical, ReciprocityIsApproximate) {
-  // f(wi, wo) = f(wo, wi) for reflection cells (the incident and reflected theta bins coincide),
-  // Lambertian threads (a reciprocal surface law) on a twill (no mirror symmetry that would make
-  // the test trivial). KNOWN LIMITATION, measured and bounded rather than asserted at 4 sigma: the
-  // local-cylinder model draws the exit point from the whole thread's exit distribution (entry
-  // point forgotten, thread_sampler.h), and the sampler's tables are binned; both break
-  // reciprocity beyond Monte Carlo error. Measured (seed 1, 40000 rays per cell, 276 pairs):
-  // open cloth r = 40 um at 20/cm: mean z^2 = 1.65, max |z| = 3.99; dense r = 100 um: mean z^2 =
-  // 3.2, max |z| = 5.3 (shadowing makes the entry point matter). Asserted: the violation does not
-  // grow (open < 2.2, dense < 4.5, and open < dense) so a regression fails. docs/fabric.md says
-  // what would remove it (keeping the VSF per entry angle).
-  const ZStats open = ReciprocityZ(40, 20), dense = ReciprocityZ(100, 20);
-  for (const ZStats* z : {&open, &dense})
-    std::printf("%s cloth: n = %d, mean z^2 = %.3f, |z| > 4: %d, max |z| = %.2f\n", z == &open ? "open" : "dense",
-                z->n, z->sum_z2 / z->n, z->big, z->max_abs);
-  EXPECT_LT(open.sum_z2 / open.n, 2.2);
-  EXPECT_LT(dense.sum_z2 / dense.n, 4.5);
-  EXPECT_LT(open.sum_z2 / open.n, dense.sum_z2 / dense.n);
+TEST(FabricMcStatistical, ReciprocityOfAnOpenCloth) {
+  // f(wi, wo) = f(wo, wi) for reflection cells (the incident and reflected theta bins coincide; the
+  // table's cell values are flux-weighted in both directions, so they are symmetric cell by cell).
+  // Lambertian threads (a reciprocal surface law) on a twill (no mirror symmetry that would make the
+  // test trivial). Open cloth (r = 40 um at 20 per cm): the yarns hardly shadow each other, where the
+  // local-cylinder model (exit drawn from the whole thread's exit distribution, thread_sampler.h) is
+  // exact. Criteria as at the top of the file.
+  ReciprocityZ(40, 20).Expect("reciprocity (twill 2/1, r 40 um, 20/cm, Lambertian threads)");
+}
+
+TEST(FabricMcStatistical, ReciprocityOfADenseClothIsApproximate) {
+  // KNOWN LIMITATION, measured and bounded rather than asserted at 4 sigma: in a dense cloth
+  // (r = 100 um at 20/cm) the yarns shadow each other, light reaches part of the circumference only,
+  // and forgetting the entry point breaks reciprocity beyond Monte Carlo error. Measured (seed 1,
+  // 40000 rays per cell, 276 pairs): mean z^2 = 2.18, |z| > 4 in 3 pairs, max |z| = 4.67. Asserted:
+  // mean z^2 < 3 so a regression that makes it worse fails. docs/fabric.md says what would remove
+  // it (sampling the exit given the entry angle, from the thread engine's VSF).
+  const ZStats z = ReciprocityZ(100, 20);
+  std::printf("dense cloth: n = %d, mean z^2 = %.3f, |z| > 4: %d, max |z| = %.2f\n", z.n, z.sum_z2 / z.n, z.big,
+              z.max_abs);
+  EXPECT_LT(z.sum_z2 / z.n, 3.0);
 }
 
 TEST(FabricMcStatistical, PlainWeaveIsSymmetricUnderQuarterTurn) {
