@@ -169,7 +169,7 @@ int main(int argc, char** argv) {
   }
 
   const Vec3 eye(2.6, 2.0, 3.4), target(0, 0.5, 0), light(2.5, 4.0, 2.0);
-  const double light_power = 30.0, sky = 0.15, floor_albedo = 0.4;
+  const double light_power = 150.0, sky = 0.1, floor_albedo = 0.4;
   const Vec3 fwd = Norm(Sub(target, eye)), right = Norm(Cross(fwd, Vec3(0, 1, 0))), up = Cross(right, fwd);
   const double tan_half = std::tan(0.5 * 40.0 * kPi / 180.0), aspect = double(W) / H;
 
