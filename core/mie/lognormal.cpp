@@ -35,7 +35,11 @@ struct Sums {
 // Adds weight * (cross-sections at radius r) to `s`.
 Status AddNode(std::complex<double> m, double k_host, double r, double weight,
                const std::vector<double>& mus, Sums* s) {
-  auto c = ComputeCoefficients(m, k_host * r);
+  // Nodes are placed in t = ln r up to a top clipped at x = 2e4; exp and the node arithmetic can
+  // round the end node an ulp or two above it, which is not a real excursion: keep it in range.
+  double x = k_host * r;
+  if (x > 2e4 && x < 2e4 * (1 + 1e-12)) x = 2e4;
+  auto c = ComputeCoefficients(m, x);
   if (!c.ok()) return c.status();
   const double area = kPi * r * r * weight;
   const MieResult& q = c->result;

@@ -199,3 +199,25 @@ TEST(LogNormalLimits, NoParticleIndexGivesZeroCrossSections) {
 
 }  // namespace
 }  // namespace weft::mie
+
+namespace weft::mie {
+namespace {
+
+// Regression: a distribution whose 8-sigma tail is clipped at x = 2e4 used to evaluate its end
+// node at x = 20000.000000000015 (exp(log(2e4 / k)) * k rounds up) and was rejected by its own
+// clip. Reported by the medium module: r_med 0.3 um, sigma_g 2, 650 nm, host 1.557.
+TEST(LogNormalLimits, ClippedTopNodeStaysInsideTheMieDomain) {
+  LogNormal d;
+  d.median_radius_um = 0.3;
+  d.geometric_sd = 2.0;
+  const double n_host = 1.557, lambda_nm = 650;
+  auto r = ComputeLogNormal(d, {1.2, 0.01}, lambda_nm, n_host, {1.0, 0.0, -1.0});
+  ASSERT_TRUE(r.ok()) << r.status().ToString();
+  const double k_host = 2 * kPi * n_host / (lambda_nm * 1e-3);
+  EXPECT_LE(k_host * r->r_max_um, 2e4);
+  EXPECT_GT(k_host * r->r_max_um, 2e4 * (1 - 1e-12));  // it was clipped, not shrunk
+  EXPECT_TRUE(std::isfinite(r->csca_um2) && r->csca_um2 > 0);
+}
+
+}  // namespace
+}  // namespace weft::mie
