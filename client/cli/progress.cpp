@@ -90,8 +90,12 @@ void ProgressPrinter::Update(const v1::Job& j) {
                         j.state() == v1::Job::CANCELLED;
   const bool stage_changed = j.progress().stage() != last_stage_ || j.state() != last_state_;
   const bool tasks_changed = j.progress().tasks_done() != last_tasks_;
-  if (!stage_changed && !tasks_changed) return;  // heartbeat or an unchanged snapshot
+  const bool photons_moved = j.progress().photons_traced() != last_photons_;
+  // Heartbeats and unchanged snapshots print nothing; photons moving inside a long task print
+  // every 10 intervals; task counts at most once per interval.
+  if (!stage_changed && !tasks_changed && !(photons_moved && now - last_print_ >= 10 * min_interval_)) return;
   if (!stage_changed && !terminal && now - last_print_ < min_interval_) return;  // throttle
+  last_photons_ = j.progress().photons_traced();
   last_stage_ = j.progress().stage();
   last_state_ = j.state();
   last_tasks_ = j.progress().tasks_done();

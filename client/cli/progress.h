@@ -2,8 +2,9 @@
 //
 // kBar (stderr is a terminal): one line redrawn in place,
 //   "[#########...........]  45 %  1.18e+06/2.62e+06 photons  err 2.31 %  ETA 12 s  running  3/8 tasks"
-// kLines (stderr is not a terminal): plain lines, one when the stage or the tasks done change and
-// at most one per `min_interval` otherwise (heartbeats print nothing new),
+// kLines (stderr is not a terminal): plain lines: one when the stage changes, at most one per
+// `min_interval` when the tasks done change, one per 10 intervals when only the photons traced
+// move (long tasks); heartbeats print nothing,
 //   "jobs/ab12 running 45 % photons 1180000/2620000 err 2.31 % eta 12 s tasks 3/8"
 // kQuiet: nothing. Output goes to stderr so stdout keeps the result (and --json stays parseable).
 // Not thread safe: one printer per watch.
@@ -39,6 +40,7 @@ class ProgressPrinter {
   std::chrono::milliseconds min_interval_;
   std::chrono::steady_clock::time_point last_print_{};
   int last_stage_ = -1, last_state_ = -1, last_tasks_ = -1;
+  uint64_t last_photons_ = 0;
   bool bar_open_ = false;
 };
 
