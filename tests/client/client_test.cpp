@@ -3,6 +3,8 @@
 // cancel, list, cache stats, unreachable server, error mapping.
 #include "client/lib/client.h"
 
+#include <grpcpp/grpcpp.h>
+
 #include <atomic>
 #include <filesystem>
 #include <fstream>
@@ -189,6 +191,30 @@ TEST_F(ClientTest, CancelListAndDetachingWatch) {
   auto timed = c.Wait(slow->name(), std::chrono::milliseconds(500));
   EXPECT_EQ(timed.status().code(), StatusCode::kDeadlineExceeded);
   ASSERT_TRUE(c.Cancel(slow->name()).ok());
+}
+
+// The one gRPC -> weft mapping: code for code, the message prefixed with what was called.
+TEST(ClientStatus, GrpcCodesMapOneToOne) {
+  const std::pair<grpc::StatusCode, StatusCode> cases[] = {
+      {grpc::StatusCode::INVALID_ARGUMENT, StatusCode::kInvalidArgument},
+      {grpc::StatusCode::FAILED_PRECONDITION, StatusCode::kFailedPrecondition},
+      {grpc::StatusCode::RESOURCE_EXHAUSTED, StatusCode::kResourceExhausted},
+      {grpc::StatusCode::NOT_FOUND, StatusCode::kNotFound},
+      {grpc::StatusCode::ALREADY_EXISTS, StatusCode::kAlreadyExists},
+      {grpc::StatusCode::CANCELLED, StatusCode::kCancelled},
+      {grpc::StatusCode::DEADLINE_EXCEEDED, StatusCode::kDeadlineExceeded},
+      {grpc::StatusCode::UNAVAILABLE, StatusCode::kUnavailable},
+      {grpc::StatusCode::DATA_LOSS, StatusCode::kDataLoss},
+      {grpc::StatusCode::OUT_OF_RANGE, StatusCode::kOutOfRange},
+      {grpc::StatusCode::INTERNAL, StatusCode::kInternal},
+      {grpc::StatusCode::UNKNOWN, StatusCode::kInternal},
+  };
+  for (const auto& [g, w] : cases) {
+    const Status s = FromGrpcStatus(grpc::Status(g, "spec.x: bad"), "SubmitJob");
+    EXPECT_EQ(s.code(), w) << s.ToString();
+    EXPECT_EQ(s.message(), "SubmitJob: spec.x: bad");
+  }
+  EXPECT_TRUE(FromGrpcStatus(grpc::Status::OK, "GetJob").ok());
 }
 
 TEST(ClientUnreachable, UnavailableAfterBoundedRetries) {
