@@ -10,6 +10,7 @@ PACKAGES=(
   libspdlog-dev libfmt-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   libsqlite3-dev libssl-dev libpng-dev zlib1g-dev
+  clang libclang-rt-14-dev  # libFuzzer targets (-DWEFT_FUZZ=ON, docs/stability.md)
 )
 
 missing=()

@@ -57,6 +57,10 @@ TEST(FuzzCorpus, RejectionCheckCatchesBadMessages) {
   EXPECT_TRUE(CheckRejection(InvalidArgument("thread.radius_um", "must be > 0"), "t").ok());
   EXPECT_FALSE(CheckRejection(InvalidArgument("thread.radius_um", "two\nlines"), "t").ok());
   EXPECT_FALSE(CheckRejection(Status(StatusCode::kInvalidArgument, "no field named"), "t").ok());
+  EXPECT_FALSE(CheckRejection(Status(StatusCode::kInvalidArgument, ": why"), "t").ok());
+  EXPECT_FALSE(CheckRejection(Status(StatusCode::kInvalidArgument, " x: why"), "t").ok());
+  // A user's JSON key with spaces is echoed verbatim in the path (found by fuzz_spec).
+  EXPECT_TRUE(CheckRejection(InvalidArgument("medium.dir   ect", "unknown field"), "t").ok());
   EXPECT_FALSE(CheckRejection(Internal("boom"), "t").ok());
 }
 

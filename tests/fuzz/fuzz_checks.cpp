@@ -37,9 +37,12 @@ Status CheckRejection(const Status& st, const std::string& stage) {
   if (m.find('\n') != std::string::npos || m.find('\r') != std::string::npos)
     return Broken(stage + " error is not one line: " + m);
   if (st.code() == StatusCode::kInvalidArgument) {
+    // The field is a JSON path; it may echo a user's key verbatim (spaces included: the fuzzer
+    // found {"dir   ect": ...} -> "medium.dir   ect: unknown field"), so only its start is checked.
     const size_t colon = m.find(": ");
-    if (colon == 0 || colon == std::string::npos || m.substr(0, colon).find(' ') != std::string::npos ||
-        colon + 2 >= m.size())
+    const char c0 = m.empty() ? ' ' : m[0];
+    const bool starts_like_a_path = (c0 >= 'a' && c0 <= 'z') || (c0 >= 'A' && c0 <= 'Z') || c0 == '_';
+    if (colon == 0 || colon == std::string::npos || !starts_like_a_path || colon + 2 >= m.size())
       return Broken(stage + " error does not name a field ('field: why'): " + m);
   }
   return Status::Ok();

@@ -4,7 +4,7 @@
 //
 // Each Check* takes arbitrary bytes and returns Ok when the code under test behaved: either it
 // rejected the input with a clean INVALID_ARGUMENT whose message is one line of the form
-// "field: why", or it accepted it and every value it produced is finite and inside its documented
+// "field: why" (the field a JSON path), or it accepted it and every value it produced is finite and inside its documented
 // range. Any other outcome is an Internal status that says which property broke (the fuzzer turns
 // it into a crash so libFuzzer saves the input). A crash, hang or sanitizer report inside the code
 // under test is found by the fuzzer itself.
@@ -37,7 +37,7 @@ Status CheckMieInput(std::string_view data);
 
 // The pieces, exposed so tests can show each property can fail.
 // A rejection must be INVALID_ARGUMENT (or RESOURCE_EXHAUSTED for a size limit), one line, and an
-// INVALID_ARGUMENT message must read "field: why" with a field without spaces.
+// INVALID_ARGUMENT message must read "field: why", the field starting like a path ([A-Za-z_]).
 Status CheckRejection(const Status& st, const std::string& stage);
 // The bounds on a computed Mie result (mus: the angles r was computed at, the last one mu = 1).
 Status CheckMieOutput(std::complex<double> m, double x, const std::vector<double>& mus,
