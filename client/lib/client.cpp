@@ -210,6 +210,7 @@ StatusOr<v1::Job> Client::Watch(const std::string& name, const std::function<boo
         }
       }
     });
+    if (wo.streams_opened) ++*wo.streams_opened;
     auto reader = stub_->WatchJob(&ctx, req);
     v1::JobEvent ev;
     bool detached = false, got_any = false;

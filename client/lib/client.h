@@ -58,6 +58,8 @@ struct WatchOptions {
   const std::atomic<bool>* stop = nullptr;
   // Overall limit; 0: none. Exceeding it returns DEADLINE_EXCEEDED.
   std::chrono::milliseconds timeout{0};
+  // Diagnostics: if set, incremented for every WatchJob stream opened (1 + re-attaches).
+  std::atomic<int>* streams_opened = nullptr;
 };
 
 class Client {

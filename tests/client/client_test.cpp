@@ -250,6 +250,9 @@ TEST(ClientRestart, WatchSurvivesServerRestart) {
   });
   int64_t max_gap_ms = 0;
   auto last = std::chrono::steady_clock::now();
+  std::atomic<int> streams{0};
+  WatchOptions wo;
+  wo.streams_opened = &streams;
   auto done = c.Watch(job->name(), [&](const v1::JobEvent& ev) {
     const auto now = std::chrono::steady_clock::now();
     max_gap_ms = std::max<int64_t>(max_gap_ms, std::chrono::duration_cast<std::chrono::milliseconds>(now - last).count());
@@ -257,9 +260,10 @@ TEST(ClientRestart, WatchSurvivesServerRestart) {
     ++events;
     tasks_done = ev.job().progress().tasks_done();
     return true;
-  });
+  }, wo);
   killer.join();
   ASSERT_TRUE(restarted.load());
+  EXPECT_GE(streams.load(), 2) << "the watch should have re-attached";
   ASSERT_TRUE(done.ok()) << done.status().ToString();
   EXPECT_EQ(done->state(), Job::SUCCEEDED) << done->error();
   EXPECT_GE(killed_at.load(), 1);
@@ -268,6 +272,37 @@ TEST(ClientRestart, WatchSurvivesServerRestart) {
   EXPECT_GT(max_gap_ms, 400);  // the pause the caller saw (the restart took at least 0.5 s)
   auto brdf = c.FetchBrdf(job->name());
   EXPECT_TRUE(brdf.ok()) << brdf.status().ToString();
+}
+
+// A server that stops answering without closing the connection (SIGSTOP: no events, no error)
+// is detected by the stall rule (no event for 3 heartbeats + 2 s), and the watch re-attaches once
+// the server continues (SIGCONT).
+TEST(ClientRestart, WatchDetectsStalledStream) {
+  TempDir dir;
+  TestServer server(dir.path() + "/data", {"--workers", "1", "--photons-per-task", std::to_string(kPerTask)});
+  ASSERT_TRUE(server.Start());
+  Client c(Options(server.address()));  // heartbeat 1 s: stall after 5 s
+  auto job = c.Submit(SmallSpec(64 * kPerTask, 22));
+  ASSERT_TRUE(job.ok()) << job.status().ToString();
+  std::atomic<int> tasks_done{0}, stopped_at{-1}, streams{0};
+  std::thread pauser([&] {
+    PollUntil([&] { return tasks_done.load() >= 1; }, std::chrono::seconds(60));
+    stopped_at = tasks_done.load();
+    server.Signal(SIGSTOP);
+    std::this_thread::sleep_for(std::chrono::seconds(6));
+    server.Signal(SIGCONT);
+  });
+  WatchOptions wo;
+  wo.streams_opened = &streams;
+  auto done = c.Watch(job->name(), [&](const v1::JobEvent& ev) {
+    tasks_done = ev.job().progress().tasks_done();
+    return true;
+  }, wo);
+  pauser.join();
+  EXPECT_GE(streams.load(), 2) << "the stalled stream should have been replaced";
+  ASSERT_TRUE(done.ok()) << done.status().ToString();
+  EXPECT_EQ(done->state(), Job::SUCCEEDED) << done->error();
+  EXPECT_LT(stopped_at.load(), 64) << "the pause should come before the end";
 }
 
 }  // namespace

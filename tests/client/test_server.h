@@ -87,6 +87,10 @@ class TestServer {
     waitpid(pid_, &status, 0);
     pid_ = -1;
   }
+  // Sends `sig` without waiting (SIGSTOP / SIGCONT).
+  void Signal(int sig) {
+    if (pid_ > 0) ::kill(pid_, sig);
+  }
   std::string address() const { return "127.0.0.1:" + std::to_string(port_); }
   int port() const { return port_; }
 
