@@ -88,7 +88,8 @@ std::string SummaryJson(const fabric::FabricMcResult& r, const TabulatedBrdf& av
       if (!r.incident_filled[cell]) continue;
       s << (first ? "" : ",") << "\n    {\"theta_deg\": [" << Num(g.theta_in.edges()[ti] * 180 / kPi) << ", "
         << Num(g.theta_in.edges()[ti + 1] * 180 / kPi) << "], \"phi_deg\": [" << Num(g.phi_in.edges()[pi] * 180 / kPi)
-        << ", " << Num(g.phi_in.edges()[pi + 1] * 180 / kPi) << "], \"bands\": [";
+        << ", " << Num(g.phi_in.edges()[pi + 1] * 180 / kPi) << "], \"T_direct\": "
+        << Num(r.direct_fraction[cell]) << ", \"bands\": [";
       first = false;
       for (size_t k = 0; k < K; ++k) {
         const auto& f = r.fractions[cell * K + k];
@@ -259,7 +260,7 @@ int RunFabricJob(const Args& args, const std::string& json, const std::string& s
   mo.threads = threads;
   mo.seed = spec->has_seed() ? spec->seed() : 1;
   if (spec->has_max_bounces()) mo.max_bounces = static_cast<int>(spec->max_bounces());
-  std::cerr << "weft run: fabric " << geometry->weave().ToString() << ", " << grid->incident_bins() << " x "
+  std::cerr << "weft run: fabric " << geometry->weave().ends() << " x " << geometry->weave().picks() << " repeat, " << grid->incident_bins() << " x "
             << grid->outgoing_bins() << " cells, " << rays << " rays per incident cell, " << threads << " thread(s)\n";
   const auto& wl = optics[0].result->wavelengths_nm;
   auto mc = fabric::RunFabricMonteCarlo(*scene, optics[0].sampler, optics[1].sampler, *grid, wl, mo);
@@ -313,10 +314,16 @@ int RunFabricJob(const Args& args, const std::string& json, const std::string& s
       if (bands.empty() || bands.back() != b) bands.push_back(b);
     }
     plot::PolarLobeOptions po;
-    po.title = "Fabric: f |cos theta_o| in the plane along the warp (upper: reflection, lower: transmission)";
-    po.width = 600 * static_cast<int>(bands.size());
-    po.height = 700;
-    auto fig = plot::PolarLobeFigure(*table, bands, po);
+    po.title = "Fabric (MC) along the warp: reflection up, scattered transmission down";
+    po.width = 1400;
+    po.height = 1400;
+    // Without the direct transmission through the gaps (a delta that would dwarf the lobes).
+    auto diffuse = mc->ToTable(meta, /*include_direct=*/false);
+    if (!diffuse.ok()) {
+      std::cerr << "weft run: " << diffuse.status().ToString() << "\n";
+      return kExitFailed;
+    }
+    auto fig = plot::PolarLobeFigure(*diffuse, bands, po);
     Status s = fig.ok() ? plot::WriteFigurePng(*fig, (out / "polar.png").string()) : fig.status();
     if (!s.ok()) {
       std::cerr << "weft run: polar.png: " << s.ToString() << "\n";

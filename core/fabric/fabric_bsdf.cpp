@@ -88,6 +88,7 @@ namespace {
 
 struct CellTally {
   std::vector<double> sum, sum2;          // [out cell * K + k]
+  std::vector<double> direct;             // [out cell * K + k], unscattered rays only
   std::vector<double> r, r2, t, t2;       // [k]
   FabricMcCounters c;
 };
@@ -107,6 +108,7 @@ void TraceCell(const TileScene& scene, const ThreadSampler& warp, const ThreadSa
   const double p0 = grid.phi_in.edges()[pi], p1 = grid.phi_in.edges()[pi + 1];
   tally->sum.assign(grid.outgoing_bins() * K, 0.0);
   tally->sum2.assign(grid.outgoing_bins() * K, 0.0);
+  tally->direct.assign(grid.outgoing_bins() * K, 0.0);
   tally->r.assign(K, 0.0); tally->r2.assign(K, 0.0); tally->t.assign(K, 0.0); tally->t2.assign(K, 0.0);
   FabricMcCounters& c = tally->c;
   Rng rng(o.seed, cell, 0);
@@ -139,6 +141,7 @@ void TraceCell(const TileScene& scene, const ThreadSampler& warp, const ThreadSa
             const size_t i = (to * n_po + po) * K + k;
             tally->sum[i] += w[k];
             tally->sum2[i] += w[k] * w[k];
+            if (bounce == 0) tally->direct[i] += w[k];
           }
           (top ? tally->r : tally->t)[k] += w[k];
           (top ? tally->r2 : tally->t2)[k] += w[k] * w[k];
@@ -204,6 +207,8 @@ StatusOr<FabricMcResult> RunFabricMonteCarlo(const TileScene& scene, const Threa
   res.rays_per_cell = o.photons_per_cell;
   res.value.assign(n_in * n_out * K, 0.0);
   res.se.assign(n_in * n_out * K, 0.0);
+  res.direct_value.assign(n_in * n_out * K, 0.0);
+  res.direct_fraction.assign(n_in, 0.0);
   res.fractions.assign(n_in * K, {});
   res.incident_filled.assign(n_in, 0);
 
@@ -242,6 +247,8 @@ StatusOr<FabricMcResult> RunFabricMonteCarlo(const TileScene& scene, const Threa
         mean_se(t.sum[oc * K + k], t.sum2[oc * K + k], &m, &e);
         res.value[(cell * n_out + oc) * K + k] = m / op;
         res.se[(cell * n_out + oc) * K + k] = e / op;
+        res.direct_value[(cell * n_out + oc) * K + k] = t.direct[oc * K + k] / N / op;
+        if (k == 0) res.direct_fraction[cell] += t.direct[oc * K] / N;
       }
     }
     for (size_t k = 0; k < K; ++k) {
@@ -257,13 +264,15 @@ StatusOr<FabricMcResult> RunFabricMonteCarlo(const TileScene& scene, const Threa
   return res;
 }
 
-StatusOr<TabulatedBrdf> FabricMcResult::ToTable(BrdfMetadata base) const {
+StatusOr<TabulatedBrdf> FabricMcResult::ToTable(BrdfMetadata base, bool include_direct) const {
   base.wavelengths_nm = wavelengths_nm;
   base.convention = kFabricConvention;
   base.photons_per_incident_bin.assign(grid.incident_bins(), 0);
   for (size_t i = 0; i < incident_filled.size(); ++i)
     if (incident_filled[i]) base.photons_per_incident_bin[i] = rays_per_cell;
   std::vector<float> v(value.begin(), value.end()), e(se.begin(), se.end());
+  if (!include_direct)
+    for (size_t i = 0; i < v.size(); ++i) v[i] = static_cast<float>(std::max(0.0, value[i] - direct_value[i]));
   auto t = TabulatedBrdf::Create(grid, std::move(base), std::move(v), std::move(e));
   if (!t.ok()) return t.status();
   double worst = 0;

@@ -65,14 +65,20 @@ struct FabricFractions {
 struct FabricMcResult {
   BrdfGrid grid;
   std::vector<double> wavelengths_nm;
-  std::vector<double> value, se;                 // TabulatedBrdf layout
+  std::vector<double> value, se;                 // TabulatedBrdf layout, all rays
+  // The part of `value` from rays that crossed the cloth through the gaps without scattering (the
+  // direct transmission, a delta at -wi spread over its cell), same layout; and its fraction per
+  // incident cell (band independent).
+  std::vector<double> direct_value;
+  std::vector<double> direct_fraction;
   std::vector<FabricFractions> fractions;        // [incident cell * bands + band]
   std::vector<uint8_t> incident_filled;          // per incident cell
   FabricMcCounters counters;
   uint64_t rays_per_cell = 0;
   double seconds = 0;
   size_t bands() const { return wavelengths_nm.size(); }
-  StatusOr<TabulatedBrdf> ToTable(BrdfMetadata base) const;
+  // include_direct = false leaves the direct transmission out (for plots of the diffuse lobes).
+  StatusOr<TabulatedBrdf> ToTable(BrdfMetadata base, bool include_direct = true) const;
 };
 
 // Algorithm 2, Monte Carlo over the 3-D weave (docs/fabric.md). For every incident cell, rays with wi

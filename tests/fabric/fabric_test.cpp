@@ -103,6 +103,10 @@ TEST(FabricMc, OpaqueBlackThreadsTransmitTheOpenArea) {
     EXPECT_NEAR(f.transmitted, open, 4 * se) << "radius " << radius << " " << r.counters.ToString();
     EXPECT_EQ(f.reflected, 0.0);
     EXPECT_EQ(r.counters.escaped_top, 0u);
+    // Black threads: all transmission is direct; the table without it is empty.
+    EXPECT_NEAR(r.direct_fraction[0], f.transmitted, 1e-12);
+    auto diffuse = r.ToTable({}, /*include_direct=*/false).value();
+    EXPECT_NEAR(diffuse.Hemispherical(0, 0, 0).transmittance, 0.0, 1e-6);
   }
 }
 
