@@ -208,6 +208,13 @@ int RunFabricJob(const Args& args, const std::string& json, const std::string& s
   google::protobuf::util::JsonPrintOptions jopt;
   jopt.preserve_proto_field_names = true;
   const char* yarn_names[2] = {"warp", "weft"};
+  // Validate both yarns' thread specs before any (long) thread job runs.
+  for (const char* yarn : yarn_names) {
+    auto jspec = convert::ThreadJobSpecForYarn(*spec, yarn);
+    if (!jspec.ok()) return BadInput(kName, jspec.status().message());
+    auto conv = convert::ThreadJobFromProto(*jspec);
+    if (!conv.ok()) return BadInput(kName, std::string("geometry.") + yarn + ".thread_ref -> " + conv.status().message());
+  }
   for (int y = 0; y < 2; ++y) {
     auto jspec = convert::ThreadJobSpecForYarn(*spec, yarn_names[y]);
     if (!jspec.ok()) return BadInput(kName, jspec.status().message());
