@@ -9,6 +9,7 @@
 #include <limits>
 
 #include "core/base/vec3.h"
+#include "core/transport/geometry.h"
 
 namespace weft::thread {
 
@@ -40,5 +41,39 @@ inline double AngleOf(double x, double y) {
   if (a < 0) a += 2.0 * 3.14159265358979323846;
   return a;
 }
+
+// The thread's wall as a TransportGeometry (core/transport/geometry.h), the boundary the thread
+// engine (tracer.h) runs in: the cylinder of radius R about world z, index n_inside in the fibre
+// and 1 (air) outside. The same geometry as core/transport's CylinderGeometry; this one is kept
+// as a second implementation of the concept because it is the cheaper of the two in the thread
+// engine's loop (docs/thread.md, "Engine and geometry": measured with bench/thread). Exit
+// computes the normal at the hit point re-projected onto the radius, so hit.n equals
+// Snap(p + t d) / R bit for bit. Only (x, y) enter; z is carried along unchanged.
+// Thread safety: immutable value.
+class ThreadWall {
+ public:
+  ThreadWall(double radius, double n_inside) : r_(radius), n_in_(n_inside) {}
+  double n_inside() const { return n_in_; }
+  BoundaryHit Exit(const Vec3& p, const Vec3& d) const {
+    BoundaryHit h;
+    h.t = DistanceToWall(p.x, p.y, d, r_);
+    const Vec3 q = Snap(p + d * h.t, h);
+    h.n = Vec3(q.x / r_, q.y / r_, 0.0);
+    h.n_outside = 1.0;
+    h.surface = 0;
+    return h;
+  }
+  bool Contains(const Vec3& q) const { return q.x * q.x + q.y * q.y <= r_ * r_; }
+  Vec3 Snap(const Vec3& p, const BoundaryHit&) const {
+    double x = p.x, y = p.y;
+    ProjectToWall(&x, &y, r_);
+    return {x, y, p.z};
+  }
+
+ private:
+  double r_, n_in_;
+};
+
+static_assert(TransportGeometry<ThreadWall>);
 
 }  // namespace weft::thread

@@ -1,5 +1,12 @@
 // Photon tracing inside one thread (infinite cylinder, axis world z), all bands at once.
 //
+// One engine, any boundary: TraceIn<G> runs the walk below in any geometry G of the
+// TransportGeometry concept (core/transport/geometry.h: Exit / Snap / Contains / n_inside), e.g.
+// core/transport's SlabGeometry, where it is validated against the published slab references
+// (tests/thread/slab_validation_test.cpp). Trace(px, py, ...) is TraceIn in the thread's own
+// cylinder (ThreadWall, cylinder.h) with the exit point reported as its angular position. The
+// medium (bands, phase functions) comes from the ThreadModel; index and walls from G.
+//
 // Transport (method.md, "Monte Carlo photon tracing inside the thread"): free paths from
 // exp(-sigma_t l), the wall found analytically (cylinder.h), Fresnel at the wall from inside
 // (reflection, total internal reflection or refraction out, chosen with probability F: the
@@ -49,6 +56,7 @@
 #include "core/thread/cylinder.h"
 #include "core/thread/spectral_phase.h"
 #include "core/thread/thread_model.h"
+#include "core/transport/geometry.h"
 
 namespace weft::thread {
 
@@ -92,7 +100,24 @@ class ThreadTracer {
   // scratch must hold 6 K doubles.
   template <class OnExit>
   void Trace(double px, double py, Vec3 d, double w0, Rng& rng, double* scratch, double* absorbed,
-             TraceCounters* counters, OnExit&& on_exit, int forced_exits = 0) const;
+             TraceCounters* counters, OnExit&& on_exit, int forced_exits = 0) const {
+    TraceIn(ThreadWall(radius_, n_host_), Vec3(px, py, 0.0), d, w0, rng, scratch, absorbed,
+            counters,
+            [&](const Vec3& p, const BoundaryHit&, const Vec3& wo, const double* w, int order) {
+              on_exit(AngleOf(p.x, p.y), wo, w, order);
+            },
+            forced_exits);
+  }
+
+  // The same walk in any geometry: a photon just refracted into the medium of `geom` at p (on
+  // or inside its boundary) with inward unit direction d and weight w0 in every band. The
+  // medium's refractive index is geom.n_inside(), the index across a wall hit.n_outside (the
+  // model's radius and n_host are not used). on_exit(p, hit, wo, w, order): p the exit point
+  // (snapped onto the wall), hit the wall (hit.surface tells which), the rest as for Trace.
+  template <TransportGeometry G, class OnExit>
+  void TraceIn(const G& geom, Vec3 p, Vec3 d, double w0, Rng& rng, double* scratch,
+               double* absorbed, TraceCounters* counters, OnExit&& on_exit,
+               int forced_exits = 0) const;
 
  private:
   double radius_ = 1, n_host_ = 1;
@@ -104,10 +129,10 @@ class ThreadTracer {
 
 // ---- implementation ----
 
-template <class OnExit>
-void ThreadTracer::Trace(double px, double py, Vec3 d, double w0, Rng& rng, double* scratch,
-                         double* absorbed, TraceCounters* counters, OnExit&& on_exit,
-                         int forced_exits) const {
+template <TransportGeometry G, class OnExit>
+void ThreadTracer::TraceIn(const G& geom, Vec3 p, Vec3 d, double w0, Rng& rng, double* scratch,
+                           double* absorbed, TraceCounters* counters, OnExit&& on_exit,
+                           int forced_exits) const {
   const size_t K = bands();
   double* r = scratch;          // p_k / p_h (up to a common factor)
   double* a = scratch + K;      // albedo_b^n, roulette boosts, single-scattering attenuation
@@ -125,7 +150,7 @@ void ThreadTracer::Trace(double px, double py, Vec3 d, double w0, Rng& rng, doub
   counters->photons++;
   int order = 0;
   bool frozen = false;  // kSingle after the first scattering: no more collisions are sampled
-  const double inv_eta = 1.0 / n_host_;
+  const double n_in = geom.n_inside();
   auto mean_r = [&]() {
     double s = 0;
     for (size_t k = 0; k < K; ++k) s += r[k];
@@ -149,12 +174,13 @@ void ThreadTracer::Trace(double px, double py, Vec3 d, double w0, Rng& rng, doub
       counters->step_limit++;
       return;
     }
-    const double t_wall = DistanceToWall(px, py, d, radius_);
+    // Free path first; the wall is solved for only when the path's end point leaves the convex
+    // medium (geometry.h). t_coll = inf (frozen, clear band) never lands inside.
     const double t_coll = (frozen || !(st_h > 0)) ? HUGE_VAL : -std::log(rng.UniformOpenZero()) / st_h;
-    if (t_coll < t_wall) {
+    const Vec3 q = p + d * t_coll;
+    if (t_coll < HUGE_VAL && geom.Contains(q)) {
       // Collision (hero-sampled): segment ratios and the sigma_t ratio of the collision density.
-      px += t_coll * d.x;
-      py += t_coll * d.y;
+      p = q;
       if (!same_sigma_t_) {
         for (size_t k = 0; k < K; ++k) r[k] *= std::exp(-(sigma_t_[k] - st_h) * t_coll) * (sigma_t_[k] / st_h);
       }
@@ -180,11 +206,12 @@ void ThreadTracer::Trace(double px, double py, Vec3 d, double w0, Rng& rng, doub
         const double fs = std::sqrt(std::max(0.0, 1.0 - fmu * fmu));
         const Frame ff = Frame::FromNormal(d);
         const Vec3 fd = Normalize(ff.FromLocal(Vec3(fs * std::cos(fphi), fs * std::sin(fphi), fmu)));
-        const double ft = DistanceToWall(px, py, fd, radius_);
+        const BoundaryHit fhit = geom.Exit(p, fd);
+        const double ft = fhit.t;
         if (!std::isfinite(ft)) continue;
-        double qx = px + ft * fd.x, qy = py + ft * fd.y;
-        ProjectToWall(&qx, &qy, radius_);
-        const Vec3 fn(qx / radius_, qy / radius_, 0.0);
+        const Vec3 fq = geom.Snap(p + fd * ft, fhit);
+        const Vec3& fn = fhit.n;
+        const double inv_eta = fhit.n_outside / n_in;
         const double fF = FresnelDielectric(std::abs(Dot(fd, fn)), inv_eta);
         Vec3 fwo;
         if (fF >= 1.0 || !Refract(-fd, -fn, inv_eta, &fwo)) continue;
@@ -206,7 +233,7 @@ void ThreadTracer::Trace(double px, double py, Vec3 d, double w0, Rng& rng, doub
         for (size_t k = 0; k < K; ++k) w[k] = a[k] * albedo_[k] * rf[k] * std::exp(-sigma_t_[k] * ft) * scale;
         counters->exits++;
         counters->max_order = std::max(counters->max_order, order + 1);
-        on_exit(AngleOf(qx, qy), Normalize(fwo), static_cast<const double*>(w), order + 1);
+        on_exit(fq, fhit, Normalize(fwo), static_cast<const double*>(w), order + 1);
       }
       direct = forced_exits > 0;
       for (size_t k = 0; k < K; ++k) a[k] *= albedo_[k];
@@ -224,21 +251,22 @@ void ThreadTracer::Trace(double px, double py, Vec3 d, double w0, Rng& rng, doub
       if (!roulette()) return;
       continue;
     }
-    if (!std::isfinite(t_wall)) {  // travelling along the axis in a clear band: never exits
+    const BoundaryHit hit = geom.Exit(p, d);
+    const double t_wall = hit.t;
+    if (!std::isfinite(t_wall)) {  // parallel to every wall in a clear band: never exits
       counters->step_limit++;
       return;
     }
     // Wall hit from inside.
-    px += t_wall * d.x;
-    py += t_wall * d.y;
-    ProjectToWall(&px, &py, radius_);
+    p = geom.Snap(p + d * t_wall, hit);
     counters->wall_hits++;
     if (frozen) {
       for (size_t k = 0; k < K; ++k) a[k] *= std::exp(-sigma_t_[k] * t_wall);
     } else if (!same_sigma_t_) {
       for (size_t k = 0; k < K; ++k) r[k] *= std::exp(-(sigma_t_[k] - st_h) * t_wall);
     }
-    const Vec3 n(px / radius_, py / radius_, 0.0);
+    const Vec3& n = hit.n;
+    const double inv_eta = hit.n_outside / n_in;
     const double cos_in = Dot(d, n);
     const double F = FresnelDielectric(std::abs(cos_in), inv_eta);
     Vec3 wo;
@@ -253,7 +281,7 @@ void ThreadTracer::Trace(double px, double py, Vec3 d, double w0, Rng& rng, doub
     for (size_t k = 0; k < K; ++k) w[k] = a[k] * r[k] * inv_m;
     counters->exits++;
     counters->max_order = std::max(counters->max_order, order);
-    on_exit(AngleOf(px, py), Normalize(wo), static_cast<const double*>(w), order);
+    on_exit(p, hit, Normalize(wo), static_cast<const double*>(w), order);
     return;
   }
 }

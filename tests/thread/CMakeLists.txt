@@ -1,6 +1,9 @@
-weft_test(thread_unit_test SOURCES geometry_test.cpp energy_test.cpp effects_test.cpp LIBS weft_thread)
+weft_test(thread_unit_test SOURCES geometry_test.cpp energy_test.cpp effects_test.cpp wall_geometry_test.cpp
+          LIBS weft_thread)
 weft_test(thread_statistical_test SOURCES estimators_test.cpp reciprocity_test.cpp
           LIBS weft_thread LABELS slow)
 if(TARGET weft_transport)
   weft_test(thread_slab_limit_test SOURCES slab_limit_test.cpp LIBS weft_thread weft_transport LABELS slow)
+  weft_test(thread_slab_validation_test SOURCES slab_validation_test.cpp LIBS weft_thread weft_transport
+            LABELS slow)
 endif()
