@@ -1,6 +1,6 @@
 # weft_spec: the one place where Protobuf messages (weft_proto) become core/ types, with the
 # validation that names each field by its JSON path. Linked by the CLI and the server.
-add_library(weft_spec STATIC spectral_convert.cpp medium_convert.cpp)
+add_library(weft_spec STATIC json_errors.cpp spectral_convert.cpp medium_convert.cpp)
 target_include_directories(weft_spec PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(weft_spec PUBLIC weft_proto weft_medium weft_spectral weft_base)
 # thread engine (owner: thread): JobSpec -> thread::ThreadJob

@@ -6,34 +6,10 @@
 #include <google/protobuf/struct.pb.h>
 #include <google/protobuf/util/json_util.h>
 
+#include "proto/convert/json_errors.h"
+
 namespace weft::convert {
 namespace {
-
-std::string OneLine(std::string s) {
-  for (char& c : s) {
-    if (c == '\n' || c == '\r') c = ' ';
-  }
-  return s;
-}
-
-// Protobuf 3.21 says "(warp) radiu: Cannot find field." for an unknown field; say it as
-// "geometry.warp.radiu: unknown field" so that every error starts with a JSON path.
-std::string JsonError(const std::string& prefix, const std::string& message) {
-  const std::string kUnknown = ": Cannot find field.";
-  if (message.size() > kUnknown.size() &&
-      message.compare(message.size() - kUnknown.size(), kUnknown.size(), kUnknown) == 0) {
-    std::string path = prefix, rest = message.substr(0, message.size() - kUnknown.size());
-    if (!rest.empty() && rest[0] == '(') {
-      const size_t close = rest.find(") ");
-      if (close != std::string::npos) {
-        path += "." + rest.substr(1, close - 1);
-        rest = rest.substr(close + 2);
-      }
-    }
-    return path + "." + rest + ": unknown field";
-  }
-  return prefix + ": " + message;
-}
 
 // Core errors name fields relative to the geometry ("warp.radius_um", "weave.rows[1]"); prefix
 // them with the geometry's own path.

@@ -3,39 +3,10 @@
 #include <google/protobuf/struct.pb.h>
 #include <google/protobuf/util/json_util.h>
 
+#include "proto/convert/json_errors.h"
 #include "proto/convert/spectral_convert.h"
 
 namespace weft::convert {
-namespace {
-
-// Protobuf's JSON errors are one line already; keep them so.
-std::string OneLine(std::string s) {
-  for (char& c : s) {
-    if (c == '\n' || c == '\r') c = ' ';
-  }
-  return s;
-}
-
-// Protobuf 3.21 says "(particles[0]) foo: Cannot find field." for an unknown field; say it as
-// "medium.particles[0].foo: unknown field" so that every error starts with a JSON path.
-std::string JsonError(const std::string& prefix, const std::string& message) {
-  const std::string kUnknown = ": Cannot find field.";
-  if (message.size() > kUnknown.size() &&
-      message.compare(message.size() - kUnknown.size(), kUnknown.size(), kUnknown) == 0) {
-    std::string path = prefix, rest = message.substr(0, message.size() - kUnknown.size());
-    if (!rest.empty() && rest[0] == '(') {
-      const size_t close = rest.find(") ");
-      if (close != std::string::npos) {
-        path += "." + rest.substr(1, close - 1);
-        rest = rest.substr(close + 2);
-      }
-    }
-    return path + "." + rest + ": unknown field";
-  }
-  return prefix + ": " + message;
-}
-
-}  // namespace
 
 StatusOr<MediumDescription> MediumFromProto(const weft::v1::Medium& msg, const std::string& field) {
   MediumDescription d;

@@ -5,19 +5,11 @@
 #include <google/protobuf/util/json_util.h>
 
 #include "core/base/math.h"
+#include "proto/convert/json_errors.h"
 #include "proto/convert/medium_convert.h"
 #include "proto/convert/spectral_convert.h"
 
 namespace weft::convert {
-namespace {
-
-std::string OneLine(std::string s) {
-  for (char& c : s)
-    if (c == '\n' || c == '\r') c = ' ';
-  return s;
-}
-
-}  // namespace
 
 StatusOr<weft::v1::JobSpec> ParseJobSpecJson(const std::string& json) {
   weft::v1::JobSpec spec;

@@ -188,7 +188,9 @@ inline std::string ReadBlob(weft::v1::Weft::Stub& stub, weft::v1::ReadResultRequ
   while (reader->Read(&ch)) {
     EXPECT_EQ(ch.offset(), req.offset() + static_cast<int64_t>(data.size()));
     EXPECT_LE(ch.data().size(), 1u << 20);
-    if (total >= 0) EXPECT_EQ(ch.total_size(), total);
+    if (total >= 0) {
+      EXPECT_EQ(ch.total_size(), total);
+    }
     total = ch.total_size();
     *digest = ch.digest();
     data += ch.data();
