@@ -21,37 +21,20 @@
 
 #include <gtest/gtest.h>
 
+#include "tests/support/process_helpers.h"
+
 #include "proto/convert/thread_convert.h"
 #include "weft/v1/service.pb.h"
 
 namespace weft::client_test {
 
-class TempDir {
+// A temporary directory named weft_client_XXXXXX (tests/support/process_helpers.h).
+class TempDir : public weft::testing::TempDir {
  public:
-  TempDir() {
-    const char* base = std::getenv("TMPDIR");
-    std::string t = std::string(base ? base : "/tmp") + "/weft_client_XXXXXX";
-    EXPECT_NE(mkdtemp(t.data()), nullptr);
-    path_ = t;
-  }
-  ~TempDir() {
-    std::error_code ec;
-    std::filesystem::remove_all(path_, ec);
-  }
-  const std::string& path() const { return path_; }
-
- private:
-  std::string path_;
+  TempDir() : weft::testing::TempDir("weft_client_") {}
 };
 
-inline bool PollUntil(const std::function<bool()>& cond, std::chrono::milliseconds timeout) {
-  const auto end = std::chrono::steady_clock::now() + timeout;
-  while (std::chrono::steady_clock::now() < end) {
-    if (cond()) return true;
-    std::this_thread::sleep_for(std::chrono::milliseconds(20));
-  }
-  return cond();
-}
+using weft::testing::PollUntil;
 
 // weftd with its own data directory. Start() binds port 0 the first time and the same port on
 // later starts (so a client keeps its address across a restart).

@@ -20,39 +20,21 @@
 
 #include <gtest/gtest.h>
 
+#include "tests/support/process_helpers.h"
+
 #include "proto/convert/thread_convert.h"
 #include "server/cache/sha256.h"
 #include "weft/v1/service.grpc.pb.h"
 
 namespace weft::e2e {
 
-class TempDir {
+// A temporary directory named weft_e2e_XXXXXX (tests/support/process_helpers.h).
+class TempDir : public weft::testing::TempDir {
  public:
-  TempDir() {
-    const char* base = std::getenv("TMPDIR");
-    std::string t = std::string(base ? base : "/tmp") + "/weft_e2e_XXXXXX";
-    EXPECT_NE(mkdtemp(t.data()), nullptr);
-    path_ = t;
-  }
-  ~TempDir() {
-    std::error_code ec;
-    std::filesystem::remove_all(path_, ec);
-  }
-  const std::string& path() const { return path_; }
-
- private:
-  std::string path_;
+  TempDir() : weft::testing::TempDir("weft_e2e_") {}
 };
 
-// Polls `cond` every 20 ms until it is true or `timeout` passes. Returns cond's last value.
-inline bool PollUntil(const std::function<bool()>& cond, std::chrono::milliseconds timeout) {
-  const auto end = std::chrono::steady_clock::now() + timeout;
-  while (std::chrono::steady_clock::now() < end) {
-    if (cond()) return true;
-    std::this_thread::sleep_for(std::chrono::milliseconds(20));
-  }
-  return cond();
-}
+using weft::testing::PollUntil;
 
 class Weftd {
  public:

@@ -1,35 +1,18 @@
-// A fresh directory under $TMPDIR (or /tmp) for one test, removed with its contents afterwards.
+// A fresh directory under $TMPDIR (or /tmp) for one test, removed with its contents afterwards
+// (the shared tests/support/process_helpers.h TempDir, plus Sub()).
 #pragma once
 
-#include <cstdlib>
 #include <filesystem>
 #include <string>
 
-#include <gtest/gtest.h>
+#include "tests/support/process_helpers.h"
 
 namespace weft::server::testing {
 
-class TempDir {
+class TempDir : public weft::testing::TempDir {
  public:
-  TempDir() {
-    const char* base = std::getenv("TMPDIR");
-    std::string templ = std::string(base != nullptr ? base : "/tmp") + "/weft_server_test_XXXXXX";
-    char* made = mkdtemp(templ.data());
-    EXPECT_NE(made, nullptr) << "mkdtemp failed for " << templ;
-    path_ = templ;
-  }
-  ~TempDir() {
-    std::error_code ec;
-    std::filesystem::remove_all(path_, ec);
-  }
-  TempDir(const TempDir&) = delete;
-  TempDir& operator=(const TempDir&) = delete;
-
-  const std::string& path() const { return path_; }
-  std::string Sub(const std::string& name) const { return (std::filesystem::path(path_) / name).string(); }
-
- private:
-  std::string path_;
+  TempDir() : weft::testing::TempDir("weft_server_test_") {}
+  std::string Sub(const std::string& name) const { return (std::filesystem::path(path()) / name).string(); }
 };
 
 }  // namespace weft::server::testing
