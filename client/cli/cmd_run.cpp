@@ -24,7 +24,7 @@
 #include "core/base/math.h"
 #include "core/io/brdf_figures.h"
 #include "core/io/exr_brdf.h"
-#include "core/io/json_text.h"
+#include "core/io/thread_summary.h"
 #include "core/optics/cook_torrance.h"
 #include "core/thread/thread_job.h"
 #include "proto/convert/fabric_convert.h"
@@ -36,47 +36,13 @@ namespace {
 constexpr const char* kName = "run";
 constexpr const char* kModelVersion = "weft 0.1.0 thread-engine 1";
 
-std::string Num(double v) { return std::isfinite(v) ? json_text::Number(v) : "null"; }
 
 std::string SummaryJson(const thread::ThreadJob& job, const thread::ThreadResult& r, int threads) {
-  std::ostringstream s;
-  s << "{\n  \"format\": \"weft-thread-summary\",\n  \"version\": 1,\n";
-  s << "  \"convention\": \"beam-normalised, thread frame x=tangent z=normal\",\n";
-  s << "  \"estimator\": \"" << thread::EstimatorName(job.estimator) << "\",\n";
-  s << "  \"spectral_sampling\": \"" << (job.spectral == thread::SpectralMode::kShared ? "shared" : "independent")
-    << "\",\n";
-  s << "  \"photons\": " << r.photons_launched << ",\n  \"threads\": " << threads << ",\n";
-  s << "  \"seconds\": " << Num(r.seconds) << ",\n";
-  s << "  \"stopped_by\": \"" << (r.stopped_by_target ? "target_error" : r.stopped_by_time ? "time_budget" : "photons")
-    << "\",\n";
-  s << "  \"energy_weighted_rel_error\": {\"volume\": " << Num(r.volume_error) << ", \"total\": "
-    << Num(r.total_error) << "},\n";
-  const auto& c = r.counters;
-  s << "  \"counters\": {\"photons_traced\": " << c.photons << ", \"collisions\": " << c.collisions
-    << ", \"collisions_after_first\": " << c.collisions_after_first << ", \"wall_hits\": " << c.wall_hits
-    << ", \"exits\": " << c.exits << ", \"roulette_kills\": " << c.roulette_kills
-    << ", \"step_limit\": " << c.step_limit << ", \"max_order\": " << c.max_order << "},\n";
-  s << "  \"wavelengths_nm\": " << json_text::DoubleArray(r.wavelengths_nm) << ",\n";
-  s << "  \"fractions\": [";
-  const size_t K = r.bands();
-  for (int a = 0; a < (r.fractions.empty() ? 0 : r.alpha_bins); ++a) {
-    const auto& f0 = r.fractions[a * K];
-    s << (a ? "," : "") << "\n    {\"alpha_deg\": [" << Num(f0.alpha_lo_deg) << ", " << Num(f0.alpha_hi_deg)
-      << "], \"photons\": " << f0.photons << ", \"bands\": [";
-    for (size_t k = 0; k < K; ++k) {
-      const auto& f = r.fractions[a * K + k];
-      s << (k ? "," : "") << "\n      {\"wavelength_nm\": " << Num(f.wavelength_nm)
-        << ", \"reflected\": " << Num(f.reflected) << ", \"reflected_se\": " << Num(f.reflected_se)
-        << ", \"reflected_specular\": " << Num(f.reflected_specular)
-        << ", \"transmitted\": " << Num(f.transmitted) << ", \"transmitted_se\": " << Num(f.transmitted_se)
-        << ", \"absorbed\": " << Num(f.absorbed) << ", \"absorbed_se\": " << Num(f.absorbed_se)
-        << ", \"absorbed_tallied\": " << Num(f.absorbed_tallied)
-        << ", \"absorbed_tallied_se\": " << Num(f.absorbed_tallied_se) << "}";
-    }
-    s << "]}";
-  }
-  s << "\n  ]\n}\n";
-  return s.str();
+  const char* stopped_by = r.stopped_by_target ? "target_error" : r.stopped_by_time ? "time_budget" : "photons";
+  return ThreadSummaryJson(job, r, {},
+                           {{"threads", std::to_string(threads)},
+                            {"seconds", JsonNumberOrNull(r.seconds)},
+                            {"stopped_by", std::string("\"") + stopped_by + "\""}});
 }
 
 size_t NearestBand(const std::vector<double>& wl, double target) {

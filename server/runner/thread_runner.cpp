@@ -18,7 +18,7 @@
 
 #include "core/base/rng.h"
 #include "core/io/exr_brdf.h"
-#include "core/io/json_text.h"
+#include "core/io/thread_summary.h"
 #include "core/thread/estimators.h"
 #include "proto/convert/thread_convert.h"
 #include "server/cache/canonical.h"
@@ -27,8 +27,6 @@
 
 namespace weft::server {
 namespace {
-
-std::string Num(double v) { return std::isfinite(v) ? json_text::Number(v) : "null"; }
 
 uint64_t TaskSeed(uint64_t seed, int32_t index) {
   return index == 0 ? seed : Mix64(seed ^ Mix64(0x7461736b00000000ULL + static_cast<uint64_t>(index)));
@@ -240,42 +238,10 @@ class ThreadPreparedJob final : public PreparedJob {
 
   // Deterministic summary (no wall times: those are in the Job resource and the logs).
   std::string Summary(const thread::ThreadResult& r) const {
-    const thread::ThreadJob& job = conv_.job;
-    std::ostringstream s;
-    s << "{\n  \"format\": \"weft-thread-summary\",\n  \"version\": 1,\n";
-    s << "  \"convention\": \"beam-normalised, thread frame x=tangent z=normal\",\n";
-    s << "  \"model_version\": \"" << kServiceModelVersion << "\",\n";
-    s << "  \"cache_key\": \"" << key_ << "\",\n";
-    s << "  \"estimator\": \"" << thread::EstimatorName(job.estimator) << "\",\n";
-    s << "  \"spectral_sampling\": \"" << (job.spectral == thread::SpectralMode::kShared ? "shared" : "independent")
-      << "\",\n";
-    s << "  \"photons\": " << r.photons_launched << ",\n  \"tasks\": " << task_count_ << ",\n";
-    s << "  \"energy_weighted_rel_error\": {\"volume\": " << Num(r.volume_error) << ", \"total\": "
-      << Num(r.total_error) << "},\n";
-    const auto& c = r.counters;
-    s << "  \"counters\": {\"photons_traced\": " << c.photons << ", \"collisions\": " << c.collisions
-      << ", \"collisions_after_first\": " << c.collisions_after_first << ", \"wall_hits\": " << c.wall_hits
-      << ", \"exits\": " << c.exits << ", \"roulette_kills\": " << c.roulette_kills
-      << ", \"step_limit\": " << c.step_limit << ", \"max_order\": " << c.max_order << "},\n";
-    s << "  \"wavelengths_nm\": " << json_text::DoubleArray(r.wavelengths_nm) << ",\n";
-    s << "  \"fractions\": [";
-    const size_t K = r.bands();
-    for (int a = 0; a < (r.fractions.empty() ? 0 : r.alpha_bins); ++a) {
-      const auto& f0 = r.fractions[a * K];
-      s << (a ? "," : "") << "\n    {\"alpha_deg\": [" << Num(f0.alpha_lo_deg) << ", " << Num(f0.alpha_hi_deg)
-        << "], \"photons\": " << f0.photons << ", \"bands\": [";
-      for (size_t k = 0; k < K; ++k) {
-        const auto& f = r.fractions[a * K + k];
-        s << (k ? "," : "") << "\n      {\"wavelength_nm\": " << Num(f.wavelength_nm)
-          << ", \"reflected\": " << Num(f.reflected) << ", \"reflected_se\": " << Num(f.reflected_se)
-          << ", \"reflected_specular\": " << Num(f.reflected_specular)
-          << ", \"transmitted\": " << Num(f.transmitted) << ", \"transmitted_se\": " << Num(f.transmitted_se)
-          << ", \"absorbed\": " << Num(f.absorbed) << ", \"absorbed_se\": " << Num(f.absorbed_se) << "}";
-      }
-      s << "]}";
-    }
-    s << "\n  ]\n}\n";
-    return s.str();
+    return ThreadSummaryJson(conv_.job, r,
+                             {{"model_version", std::string("\"") + kServiceModelVersion + "\""},
+                              {"cache_key", "\"" + key_ + "\""}},
+                             {{"tasks", std::to_string(task_count_)}});
   }
 
   weft::v1::JobSpec spec_;
