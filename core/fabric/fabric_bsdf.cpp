@@ -155,7 +155,7 @@ void TraceCell(const TileScene& scene, const ThreadSampler& warp, const ThreadSa
       const TileHit& h = tr.hit;
       if (Dot(dir, h.n) > 0) ++c.inside_hits;
       const ThreadSampler& s = h.thread.kind == YarnKind::kWarp ? warp : weft;
-      const ThreadScatter sc = s.Sample(-dir, h.tangent, rng, w.data());
+      const ThreadScatter sc = s.Sample(-dir, h.tangent, h.n, rng, w.data());
       if (sc.absorbed) { ++c.absorbed; break; }
       const double r = yarns[h.yarn].radius_um;
       const Vec3 axis_point = h.p - h.n * r;

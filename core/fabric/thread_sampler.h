@@ -62,7 +62,16 @@ struct ThreadSamplerOptions {
   int psi_bins = 0;    // exit-angle bins around the axis; 0: the table's phi_out bin count
   int subsamples = 4;  // midpoints per axis of each (inclination, psi) bin, >= 1
   // Optional albedo per [alpha_bin * bands + band] to rescale to (empty: keep the table's sums).
+  // With a local part, the transported part is rescaled to albedo minus the local part's albedo of
+  // a fully lit cylinder at that inclination (same quadrature), clamped at 0.
   std::vector<double> albedo;
+  // The part of `table` that leaves the thread where it entered: the thread's surface reflection
+  // (the thread engine's ThreadResult::surface), or the whole table for a surface law. Sampled as a
+  // BRDF at the hit point A (the entry-conditioned model, docs/fabric.md): exit at A, direction
+  // from f_beam(cell of wi_A, wo) / mean cos theta of that cell, in A's frame. The rest,
+  // table - local_part, is sampled from the whole thread's exit distribution as described above.
+  // Same grid and bands as `table`; not owned, only read during Build. nullptr: all transported.
+  const TabulatedBrdf* local_part = nullptr;
 };
 
 struct ThreadScatter {
@@ -84,9 +93,16 @@ class ThreadSampler {
   // Probability that a draw at this inclination bin exits in psi bin p (band-mean distribution).
   double ExitAngleProbability(int alpha_bin, int p) const;
 
-  // Draws an exit for light from wi (unit, towards the light) hitting a thread with unit tangent t.
+  // Draws an exit for light from wi (unit, towards the light) hitting a thread with unit tangent t
+  // at the point with outward unit normal n_hit (perpendicular to t; the local part exits there).
   // Multiplies weight[0..bands) by the per-band factors. REQUIRES: weight has bands() entries.
+  ThreadScatter Sample(const Vec3& wi, const Vec3& t, const Vec3& n_hit, Rng& rng, double* weight) const;
+  // The same with the hit taken at the point facing the light (n_hit = e1).
   ThreadScatter Sample(const Vec3& wi, const Vec3& t, Rng& rng, double* weight) const;
+
+  bool has_local_part() const { return !local_cdf_.empty(); }
+  // Local albedo (per unit power entering there) for light from wi_local (A's frame), one band.
+  double LocalAlbedo(const Vec3& wi_local, size_t band) const;
 
   std::string ToString() const;
 
@@ -99,6 +115,16 @@ class ThreadSampler {
   std::vector<float> factor_;     // [alpha][entry][band]: w_b / P (the weight factor of a draw)
   std::vector<double> total_;     // [alpha][band]
   std::vector<uint8_t> empty_;    // [alpha]: no weight at all
+  // Local part, per incident cell of the table (ti * n_phi_in + pi; lower-hemisphere cells empty):
+  // entries = outgoing cells.
+  BrdfAxis theta_in_, phi_in_;
+  std::vector<double> local_cdf_;     // [in cell][out cell], normalised
+  std::vector<float> local_factor_;   // [in cell][out cell][band]: w_b / P
+  std::vector<double> local_total_;   // [in cell][band]: local albedo
+  std::vector<double> local_mean_;    // [in cell]: band mean of local_total_
+  std::vector<double> total_mean_;    // [alpha]: band mean of total_
+  int LocalCell(const Vec3& wi_local) const;  // -1: none
+  void BuildLocal(const TabulatedBrdf& local, const std::vector<double>& omega_perp);
 };
 
 }  // namespace weft::fabric

@@ -228,7 +228,28 @@ StatusOr<FabricGeometry> FabricGeometry::Build(const FabricGeometryParams& param
   return g;
 }
 
+StatusOr<FabricGeometry> FabricGeometry::ParallelLayer(const YarnParams& warp) {
+  WEFT_RETURN_IF_ERROR(CheckYarnParams(warp, "warp"));
+  if (warp.crimp_height_um && *warp.crimp_height_um != 0)
+    return InvalidArgument("warp.crimp_height_um", "a flat layer has no crimp: leave it unset or 0, got " +
+                                                       Num(*warp.crimp_height_um));
+  FabricGeometry g;
+  g.params_.weave = Weave::Plain();
+  g.params_.warp = warp;
+  g.params_.warp.crimp_height_um = 0.0;
+  g.params_.weft = g.params_.warp;
+  g.end_spacing_ = g.pick_spacing_ = 1e4 / warp.count_per_cm;
+  g.layer_ = true;
+  g.clearance_ = {INFINITY, 0, 0, 0, 0};
+  for (int j = 0; j < g.weave().ends(); ++j)
+    g.yarns_.push_back({YarnKind::kWarp, j, warp.radius_um, WarpPath(g.weave(), j, g.end_spacing_, g.pick_spacing_, 0)});
+  g.z_max_ = warp.radius_um;
+  g.z_min_ = -warp.radius_um;
+  return g;
+}
+
 double FabricGeometry::OpenAreaFraction() const {
+  if (layer_) return 1 - 2 * params_.warp.radius_um / end_spacing_;
   return (1 - 2 * params_.warp.radius_um / end_spacing_) * (1 - 2 * params_.weft.radius_um / pick_spacing_);
 }
 
@@ -243,6 +264,9 @@ std::vector<Vec3> FabricGeometry::SamplePath(const Yarn& yarn, int points_per_cr
 }
 
 std::string FabricGeometry::ToString() const {
+  if (layer_)
+    return "FabricGeometry{layer of " + std::to_string(weave().ends()) + " parallel warp ends, warp " +
+           params_.warp.ToString() + ", tile " + Num(tile_x_um()) + " x " + Num(tile_y_um()) + " um}";
   return "FabricGeometry{" + std::to_string(weave().picks()) + "x" + std::to_string(weave().ends()) +
          " weave, warp " + params_.warp.ToString() + ", weft " + params_.weft.ToString() +
          ", crimp warp " + Num(warp_crimp_) + " um / weft " + Num(weft_crimp_) + " um, tile " +

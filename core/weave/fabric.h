@@ -76,6 +76,13 @@ class FabricGeometry {
   // for a plain weave), s >= 1 the smallest factor, found by bisection, that leaves a clearance of
   // 1 % of D between the centre lines everywhere. If one crimp is given, only the other is derived.
   static StatusOr<FabricGeometry> Build(const FabricGeometryParams& params);
+  // One flat layer of straight, parallel warp ends at z = 0 and no weft: the configuration in which
+  // the averaging model's assumptions can hold (no crimp; no gaps when the ends touch, spacing = 2r,
+  // which `warp.count_per_cm` may give). The tile is 2 ends x 2 end spacings (a plain repeat that
+  // only sets the tile; params().weft copies the warp's numbers, weft() must not be called).
+  // warp.crimp_height_um must be unset or 0. Errors as Build's for the warp.
+  static StatusOr<FabricGeometry> ParallelLayer(const YarnParams& warp);
+  bool is_layer() const { return layer_; }
 
   const FabricGeometryParams& params() const { return params_; }
   const Weave& weave() const { return params_.weave; }
@@ -100,7 +107,8 @@ class FabricGeometry {
 
   // Fraction of the tile not covered by yarns seen straight down the z axis. Exact for these
   // yarns: each centre line lies in a vertical plane, so its tube (a swept sphere of radius r)
-  // projects onto a band of width 2r; hence (1 - 2 r_warp / e) (1 - 2 r_weft / p).
+  // projects onto a band of width 2r; hence (1 - 2 r_warp / e) (1 - 2 r_weft / p); a layer:
+  // 1 - 2 r_warp / e.
   double OpenAreaFraction() const;
 
   // Centre-line points of one yarn at `points_per_crossing` samples per crossing over one period,
@@ -118,6 +126,7 @@ class FabricGeometry {
   Clearance clearance_;
   double max_kr_ = 0;
   double z_max_ = 0, z_min_ = 0;
+  bool layer_ = false;
   std::vector<std::string> warnings_;
 };
 

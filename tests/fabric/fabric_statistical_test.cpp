@@ -1,5 +1,6 @@
-// Statistical tests of the fabric Monte Carlo (label slow): reciprocity, the 90-degree symmetry of
-// a plain weave, and the documented difference between averaging and Monte Carlo. Fixed seeds;
+// Statistical tests of the fabric Monte Carlo (label slow): reciprocity (open and dense cloth, surface
+// and diffusing threads), the 90-degree symmetry of a plain weave, averaging = Monte Carlo on a
+// flat layer, and the documented difference between averaging and Monte Carlo on a plain weave. Fixed seeds;
 // per-cell z = (a - b) / sqrt(se_a^2 + se_b^2); criteria: mean z^2 < 1 + 5 sqrt(2 / n) (5 sigma of
 // the chi-square mean) and |z| > 4 in at most 1 % of the cells (+1).
 #include <gtest/gtest.h>
@@ -45,14 +46,30 @@ TabulatedBrdf AnisotropicThread(double rho) {
   });
 }
 
-ZStats ReciprocityZ(double radius, double count) {
+// The thread laws of the reciprocity tests, both reciprocal as laws of a cylinder:
+//  kSurfaceLocal: Lambertian surface (albedo 0.8) as the sampler's local part: light leaves where
+//    it entered (the exact model of a surface law);
+//  kSurfaceTransported: the same table transported: exit drawn from the whole thread's exit
+//    distribution, the entry point forgotten (the model before the local part existed);
+//  kDiffuserTransported: UniformDiffuserThread (0.8), transported, which is exact for it: its exit
+//    does not depend on the entry point.
+enum class Law { kSurfaceLocal, kSurfaceTransported, kDiffuserTransported };
+
+// Reciprocity z-scores over the reflection cell pairs of a twill 2/1 (no mirror symmetry that would
+// make the test trivial); the table's cell values are flux-weighted in both directions, so they
+// are symmetric cell by cell.
+ZStats ReciprocityZ(double radius, double count, Law law) {
   FabricGeometryParams p;
   p.weave = Weave::Twill21();
   p.warp.radius_um = p.weft.radius_um = radius;
   p.warp.count_per_cm = p.weft.count_per_cm = count;
   auto geo = FabricGeometry::Build(p).value();
   auto scene = TileScene::Build(geo).value();
-  auto s = ThreadSampler::Build(LambertianThread(0.8, 9, 36)).value();
+  const auto table = law == Law::kDiffuserTransported ? testing::UniformDiffuserThread(0.8) : LambertianThread(0.8, 9, 36);
+  ThreadSamplerOptions so;
+  if (law == Law::kSurfaceLocal) so.local_part = &table;
+  if (law == Law::kDiffuserTransported) so.albedo.assign(18, 0.8);
+  auto s = ThreadSampler::Build(table, so).value();
   const BrdfGrid g = BrdfGrid::FabricGrid(3, 8);
   FabricMcOptions o;
   o.photons_per_cell = 40000;
@@ -72,26 +89,33 @@ ZStats ReciprocityZ(double radius, double count) {
 }
 
 TEST(FabricMcStatistical, ReciprocityOfAnOpenCloth) {
-  // f(wi, wo) = f(wo, wi) for reflection cells (the incident and reflected theta bins coincide; the
-  // table's cell values are flux-weighted in both directions, so they are symmetric cell by cell).
-  // Lambertian threads (a reciprocal surface law) on a twill (no mirror symmetry that would make the
-  // test trivial). Open cloth (r = 40 um at 20 per cm): the yarns hardly shadow each other, where the
-  // local-cylinder model (exit drawn from the whole thread's exit distribution, thread_sampler.h) is
-  // exact. Criteria as at the top of the file.
-  ReciprocityZ(40, 20).Expect("reciprocity (twill 2/1, r 40 um, 20/cm, Lambertian threads)");
+  // r = 40 um at 20 per cm: the yarns hardly shadow each other. Criteria as at the top of the file.
+  ReciprocityZ(40, 20, Law::kSurfaceLocal).Expect("reciprocity (twill 2/1, r 40 um, 20/cm, Lambertian surface)");
 }
 
-TEST(FabricMcStatistical, ReciprocityOfADenseClothIsApproximate) {
-  // KNOWN LIMITATION, measured and bounded rather than asserted at 4 sigma: in a dense cloth
-  // (r = 100 um at 20/cm) the yarns shadow each other, light reaches part of the circumference only,
-  // and forgetting the entry point breaks reciprocity beyond Monte Carlo error. Measured (seed 1,
-  // 40000 rays per cell, 276 pairs): mean z^2 = 2.18, |z| > 4 in 3 pairs, max |z| = 4.67. Asserted:
-  // mean z^2 < 3 so a regression that makes it worse fails. docs/fabric.md says what would remove
-  // it (sampling the exit given the entry angle, from the thread engine's VSF).
-  const ZStats z = ReciprocityZ(100, 20);
-  std::printf("dense cloth: n = %d, mean z^2 = %.3f, |z| > 4: %d, max |z| = %.2f\n", z.n, z.sum_z2 / z.n, z.big,
-              z.max_abs);
-  EXPECT_LT(z.sum_z2 / z.n, 3.0);
+TEST(FabricMcStatistical, ReciprocityOfADenseCloth) {
+  // r = 100 um at 20 per cm: the yarns shadow each other and light reaches part of the
+  // circumference only. With the surface law leaving where it entered, reciprocity holds within
+  // Monte Carlo error (measured, seed 1: mean z^2 = 0.92, max |z| = 2.7 over 276 pairs).
+  ReciprocityZ(100, 20, Law::kSurfaceLocal).Expect("reciprocity (twill 2/1, r 100 um, 20/cm, Lambertian surface)");
+}
+
+TEST(FabricMcStatistical, ReciprocityOfADenseClothWithADiffusingThread) {
+  // The transported model is exact, and so reciprocal, for a thread whose exit does not depend on
+  // where the light entered; the shadowing does not matter then.
+  ReciprocityZ(100, 20, Law::kDiffuserTransported).Expect("reciprocity (r 100 um, uniformly diffusing thread)");
+}
+
+TEST(FabricMcStatistical, ForgettingTheEntryOfASurfaceLawBreaksReciprocity) {
+  // The cause of the old dense-cloth failure, verified: the same Lambertian surface law transported
+  // (exit drawn from the whole thread's exit distribution: light that entered on a lit flank may
+  // leave from a shadowed one) fails the criteria (measured: mean z^2 = 2.18, 3 pairs beyond
+  // 4 sigma, max |z| = 4.67), while the local model above passes on the same cloth and seed. Also
+  // shows the criteria have the power to detect this bias.
+  const ZStats z = ReciprocityZ(100, 20, Law::kSurfaceTransported);
+  std::printf("transported surface law, dense cloth: n = %d, mean z^2 = %.3f, |z| > 4: %d, max |z| = %.2f\n", z.n,
+              z.sum_z2 / z.n, z.big, z.max_abs);
+  EXPECT_GT(z.sum_z2 / z.n, 1 + 5 * std::sqrt(2.0 / z.n));
 }
 
 TEST(FabricMcStatistical, PlainWeaveIsSymmetricUnderQuarterTurn) {
@@ -122,6 +146,69 @@ TEST(FabricMcStatistical, PlainWeaveIsSymmetricUnderQuarterTurn) {
   z.Expect("quarter turn (plain weave, anisotropic threads)");
 }
 
+TEST(FabricMcStatistical, AveragingAgreesWithMonteCarloOnAFlatLayer) {
+  // The configuration where the averaging model's assumptions hold: one flat layer of straight,
+  // parallel, touching yarns (no gaps, no crimp), at most one thread interaction per ray
+  // (max_bounces = 1: no inter-yarn bounces), a thread whose top point represents its whole
+  // circumference (UniformDiffuserThread: the same Lambertian radiance everywhere), and incidence
+  // within 3 degrees of the normal, where touching yarns do not shadow each other (each intercepts
+  // its full width 2r). Then every visible point emits L = rho E cos theta_i / pi^2 and the visible
+  // surface covers the tile once from any direction, so the Monte Carlo reflection (and
+  // transmission) is f = rho / pi^2 in every cell, and the averaging (top point, f_beam / cos theta_i
+  // = rho sin a / (pi^2 cos theta_i)) equals it up to O(theta_i^2) = 0.1 %.
+  // At oblique incidence the prediction f = rho / pi^2 still holds for the Monte Carlo (the layer
+  // intercepts E cos theta_i per unit area whatever the direction), while the averaging, which
+  // ignores the neighbours' shadow, is larger by sin a / cos theta_i: printed, and the Monte Carlo
+  // is checked against rho / pi^2 there too.
+  const double rho = 0.8, f_exact = rho * kInvPi * kInvPi;
+  YarnParams y;
+  y.radius_um = 100;
+  y.count_per_cm = 50;  // spacing 200 um = 2r: touching
+  auto geo = FabricGeometry::ParallelLayer(y).value();
+  ASSERT_NEAR(geo.OpenAreaFraction(), 0.0, 1e-12);
+  auto scene = TileScene::Build(geo).value();
+  const auto thread = testing::UniformDiffuserThread(rho);
+  ThreadSamplerOptions so;
+  so.albedo.assign(18, rho);  // exact albedo per inclination (the table's quadrature is within 1 %)
+  auto s = ThreadSampler::Build(thread, so).value();
+  const BrdfGrid g{BrdfAxis::Theta({0, 3 * kPi / 180, kPi / 6, kPi / 3, 0.5 * kPi}).value(), BrdfAxis::UniformPhi(4),
+                   BrdfAxis::UniformTheta(0, kPi, 6), BrdfAxis::UniformPhi(8)};
+  FabricMcOptions o;
+  o.photons_per_cell = 60000;
+  o.threads = 2;
+  o.max_bounces = 1;
+  auto r = RunFabricMonteCarlo(scene, s, s, g, {550}, o).value();
+  auto mc = r.ToTable({}).value();
+  auto avg = AverageFabricBrdf(thread, thread, g, {}).value();
+  ZStats agree, exact;
+  for (size_t ti = 0; ti < 4; ++ti) {
+    double ratio_sum = 0, expected_sum = 0;
+    int n = 0;
+    for (size_t pi = 0; pi < 4; ++pi)
+      for (size_t to = 0; to < 6; ++to)
+        for (size_t po = 0; po < 8; ++po) {
+          const double v = mc.value(ti, pi, to, po, 0), e = mc.stderr_at(ti, pi, to, po, 0);
+          exact.Add(v, e, f_exact, 0);
+          if (to >= 3) continue;
+          const double a = avg.value(ti, pi, to, po, 0);
+          if (ti == 0) agree.Add(v, e, a, avg.stderr_at(ti, pi, to, po, 0));
+          const Vec3 wi = mc.IncidentDirection(ti, pi);
+          ratio_sum += a / v;
+          expected_sum += 0.5 * (std::sqrt(1 - wi.x * wi.x) + std::sqrt(1 - wi.y * wi.y)) / wi.z;
+          ++n;
+        }
+    std::printf("flat layer, theta_i %4.1f-%4.1f deg: f_avg / f_MC = %.3f (shadowing ignored by the averaging: "
+                "mean of sin a / cos theta_i = %.3f); R_MC = %.4f +- %.4f, T_MC = %.4f (rho / pi = %.4f)\n",
+                g.theta_in.edges()[ti] * 180 / kPi, g.theta_in.edges()[ti + 1] * 180 / kPi, ratio_sum / n,
+                expected_sum / n, r.fractions[ti * 4].reflected, r.fractions[ti * 4].reflected_se,
+                r.fractions[ti * 4].transmitted, rho * kInvPi);
+    EXPECT_NEAR(r.fractions[ti * 4].reflected, rho * kInvPi, 4 * r.fractions[ti * 4].reflected_se);
+  }
+  agree.Expect("averaging = Monte Carlo, flat layer, theta_i < 3 deg, reflection cells");
+  exact.Expect("Monte Carlo = rho / pi^2, flat layer, every cell");
+  EXPECT_LT(r.counters.escaped_top + r.counters.escaped_bottom, r.counters.rays);  // bounce limit reached
+}
+
 TEST(FabricMcStatistical, AveragingVersusMonteCarlo) {
   // Where they must agree: the energy bound. A ray can leave through the top only after at least one
   // scattering, and each scattering keeps at most rho, so R_MC <= (1 - open area(theta)) * rho
@@ -132,7 +219,9 @@ TEST(FabricMcStatistical, AveragingVersusMonteCarlo) {
   auto geo = PlainGeometry(100, 20);
   auto scene = TileScene::Build(geo).value();
   auto thread = LambertianThread(rho, 9, 36);
-  auto s = ThreadSampler::Build(thread).value();
+  ThreadSamplerOptions so;
+  so.local_part = &thread;  // a surface law: light leaves where it entered
+  auto s = ThreadSampler::Build(thread, so).value();
   const BrdfGrid g = BrdfGrid::FabricGrid(3, 4);
   FabricMcOptions o;
   o.photons_per_cell = 30000;

@@ -75,6 +75,73 @@ TEST(ThreadSampler, AlbedoOverrideAndChiSquareOfExitAngle) {
   EXPECT_GT(chi.p_value, 1e-3) << chi.ToString();
 }
 
+TEST(ThreadSampler, LocalPartLeavesAtTheHitWithItsBrdf) {
+  // A Lambertian surface law as the local part: every draw leaves at the hit point (n_b = n_hit),
+  // with weight factor rho exactly (f_beam / mean cos of the incident cell = rho / pi, summed over
+  // the outgoing cells' projected solid angles), and a cosine-distributed direction about n_hit:
+  // sin^2 theta uniform (chi-square, p > 1e-3), azimuth uniform.
+  auto table = LambertianThread(0.7, 9, 36);
+  ThreadSamplerOptions o;
+  o.local_part = &table;
+  auto s = ThreadSampler::Build(table, o).value();
+  ASSERT_TRUE(s.has_local_part());
+  const Vec3 t(1, 0, 0), n_hit(0, std::sin(0.4), std::cos(0.4));
+  const Vec3 wi = Normalize(Vec3(0.3, 0.2, 0.9));
+  ASSERT_GT(Dot(wi, n_hit), 0);
+  EXPECT_NEAR(s.LocalAlbedo(Vec3(Dot(wi, t), Dot(wi, Cross(n_hit, t)), Dot(wi, n_hit)), 0), 0.7, 1e-6);
+  Rng rng(11, 0, 0);
+  const int n = 100000, nb = 10;
+  std::vector<double> obs_t(nb, 0), obs_p(nb, 0);
+  for (int i = 0; i < n; ++i) {
+    double w = 1;
+    auto sc = s.Sample(wi, t, n_hit, rng, &w);
+    ASSERT_FALSE(sc.absorbed);
+    ASSERT_NEAR(Length(sc.n_b - n_hit), 0, 1e-12);
+    ASSERT_NEAR(w, 0.7, 1e-5);
+    const double c = Dot(sc.wo, n_hit);
+    ASSERT_GT(c, 0);
+    obs_t[std::min(nb - 1, static_cast<int>((1 - c * c) * nb))] += 1;
+    double ph = std::atan2(Dot(sc.wo, Cross(n_hit, t)), Dot(sc.wo, t));
+    if (ph < 0) ph += 2 * kPi;
+    obs_p[std::min(nb - 1, static_cast<int>(ph / (2 * kPi) * nb))] += 1;
+  }
+  const std::vector<double> expd(nb, n / static_cast<double>(nb));
+  auto chi_t = weft::testing::Chi2Test(obs_t, expd), chi_p = weft::testing::Chi2Test(obs_p, expd);
+  EXPECT_GT(chi_t.p_value, 1e-3) << chi_t.ToString();
+  EXPECT_GT(chi_p.p_value, 1e-3) << chi_p.ToString();
+}
+
+TEST(ThreadSampler, LocalAndTransportedPartsAddUp) {
+  // Total table = Lambertian 0.6, local part = Lambertian 0.25, albedo override 0.9: the draws'
+  // mean weight is the local albedo at the entry plus the transported albedo at the inclination
+  // (rescaled to 0.9 minus the local part's full-cylinder albedo), within 4 standard errors.
+  auto total = LambertianThread(0.6, 9, 36), local = LambertianThread(0.25, 9, 36);
+  ThreadSamplerOptions o;
+  o.local_part = &local;
+  o.albedo.assign(18, 0.9);
+  auto s = ThreadSampler::Build(total, o).value();
+  auto local_only = ThreadSampler::Build(local).value();
+  const Vec3 t(0, 0, 1), n_hit(1, 0, 0), wi = Normalize(Vec3(0.8, 0.3, 0.4));
+  const int a = s.AlphaBin(std::acos(Dot(wi, t)));
+  EXPECT_NEAR(s.Albedo(a, 0), 0.9 - local_only.Albedo(a, 0), 1e-9);
+  const double expect = s.LocalAlbedo(Vec3(Dot(wi, t), Dot(wi, Cross(n_hit, t)), Dot(wi, n_hit)), 0) + s.Albedo(a, 0);
+  EXPECT_NEAR(s.LocalAlbedo(Vec3(Dot(wi, t), Dot(wi, Cross(n_hit, t)), Dot(wi, n_hit)), 0), 0.25, 1e-6);
+  Rng rng(5, 0, 0);
+  const int n = 200000;
+  double sum = 0, sum2 = 0;
+  int at_hit = 0;
+  for (int i = 0; i < n; ++i) {
+    double w = 1;
+    auto sc = s.Sample(wi, t, n_hit, rng, &w);
+    sum += w;
+    sum2 += w * w;
+    at_hit += Length(sc.n_b - n_hit) < 1e-12;
+  }
+  const double m = sum / n, se = std::sqrt((sum2 / n - m * m) / (n - 1));
+  EXPECT_NEAR(m, expect, 4 * se + 1e-6);
+  EXPECT_GT(at_hit, n / 5);  // the local part is drawn (q = 0.25 / 0.9)
+}
+
 TEST(ThreadSampler, RejectsWrongConvention) {
   auto table = LambertianThread(1.0, 3, 8);
   table.mutable_metadata().convention = kFabricConvention;

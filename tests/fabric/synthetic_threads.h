@@ -52,6 +52,18 @@ inline TabulatedBrdf LambertianThread(double rho, int n_theta_hemi = 9, int n_ph
   });
 }
 
+// A uniformly diffusing thread: every point of the circumference emits the same Lambertian
+// radiance, proportional to the power the thread intercepts per unit length (2 R E sin a, a the
+// light's inclination to the axis): f_beam = rho sin a / pi^2 for wi over the whole sphere of B,
+// sin a = sqrt(1 - wi_x^2) in B's frame. Albedo rho at every inclination (the exits integrate to
+// rho E 2R sin a per unit length). The thread whose top point represents its whole circumference,
+// as the averaging model assumes.
+inline TabulatedBrdf UniformDiffuserThread(double rho, int n_theta_hemi = 9, int n_phi = 36) {
+  return MakeThreadTable(n_theta_hemi, n_phi, {550}, [rho](const Vec3& wi, const Vec3&, size_t) {
+    return rho * std::sqrt(std::max(0.0, 1 - wi.x * wi.x)) * kInvPi * kInvPi;
+  });
+}
+
 inline FabricGeometry PlainGeometry(double radius = 100, double count = 20) {
   FabricGeometryParams p;
   p.weave = Weave::Plain();

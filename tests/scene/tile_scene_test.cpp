@@ -342,3 +342,27 @@ TEST(TileScene, HandlesAreMoveOnly) {
 
 }  // namespace
 }  // namespace weft
+
+namespace weft {
+namespace {
+
+TEST(TileScene, TouchingParallelLayerHasNoGapsFromAnyDirection) {
+  // A layer of touching parallel yarns (spacing 2r) covers the plane seen from every direction:
+  // every ray from above hits a yarn, none passes through.
+  YarnParams y;
+  y.radius_um = 100;
+  y.count_per_cm = 50;
+  auto g = FabricGeometry::ParallelLayer(y).value();
+  auto s = TileScene::Build(g).value();
+  Rng rng(3, 0, 0);
+  for (int i = 0; i < 20000; ++i) {
+    const double ct = std::max(0.02, rng.Uniform()), ph = 2 * kPi * rng.Uniform(), st = std::sqrt(1 - ct * ct);
+    const Vec3 o(rng.Uniform() * s.tile_x(), rng.Uniform() * s.tile_y(), s.z_top() + 1);
+    const TraceResult r = s.Trace(o, Vec3(st * std::cos(ph), st * std::sin(ph), -ct));
+    ASSERT_EQ(r.outcome, TraceOutcome::kHit) << i << " " << o.ToString();
+    EXPECT_EQ(r.hit.thread.kind, YarnKind::kWarp);
+  }
+}
+
+}  // namespace
+}  // namespace weft

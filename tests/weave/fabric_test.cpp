@@ -164,3 +164,45 @@ TEST(FabricGeometry, ValidationErrorsNameTheField) {
 
 }  // namespace
 }  // namespace weft
+
+namespace weft {
+namespace {
+
+TEST(FabricGeometry, ParallelLayerIsFlatStraightAndTouching) {
+  // One layer of parallel warp ends (the averaging-agreement configuration, docs/fabric.md):
+  // straight centre lines at z = 0 in the planes y = (j + 1/2) e, no weft, open area 1 - 2r/e.
+  YarnParams y;
+  y.radius_um = 100;
+  y.count_per_cm = 50;  // e = 200 um = 2r
+  auto g = FabricGeometry::ParallelLayer(y);
+  ASSERT_TRUE(g.ok()) << g.status().ToString();
+  EXPECT_TRUE(g->is_layer());
+  ASSERT_EQ(g->yarns().size(), 2u);
+  for (const Yarn& yarn : g->yarns()) {
+    EXPECT_EQ(yarn.kind, YarnKind::kWarp);
+    for (double x = 0; x < g->tile_x_um(); x += 7.3) {
+      const Vec3 p = yarn.path.Eval(x);
+      EXPECT_NEAR(p.z, 0, 1e-9);
+      EXPECT_NEAR(p.y, (yarn.index + 0.5) * 200, 1e-9);
+      EXPECT_NEAR(p.x, x, 1e-9);
+    }
+  }
+  EXPECT_NEAR(g->OpenAreaFraction(), 0, 1e-12);
+  EXPECT_DOUBLE_EQ(g->z_max_um(), 100);
+  EXPECT_DOUBLE_EQ(g->z_min_um(), -100);
+  y.count_per_cm = 25;
+  EXPECT_NEAR(FabricGeometry::ParallelLayer(y)->OpenAreaFraction(), 0.5, 1e-12);
+  // Errors name the field: overlapping ends, a crimp.
+  y.count_per_cm = 60;
+  auto bad = FabricGeometry::ParallelLayer(y);
+  ASSERT_FALSE(bad.ok());
+  EXPECT_NE(bad.status().message().find("warp.count_per_cm"), std::string::npos);
+  y.count_per_cm = 50;
+  y.crimp_height_um = 10;
+  bad = FabricGeometry::ParallelLayer(y);
+  ASSERT_FALSE(bad.ok());
+  EXPECT_NE(bad.status().message().find("warp.crimp_height_um"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace weft
