@@ -92,7 +92,8 @@ struct BeamBatch {
 }  // namespace
 
 StatusOr<VolumeRun> RunBeam(const ThreadJob& job, const ThreadModel& model,
-                            const std::vector<uint8_t>& selected, uint64_t task_offset, RunClock& clock) {
+                            const std::vector<uint8_t>& selected, const std::vector<uint8_t>& cells,
+                            uint64_t task_offset, RunClock& clock) {
   const VolumeOrder order =
       job.effects.volume == VolumeEffect::kSingle ? VolumeOrder::kSingle : VolumeOrder::kMultiple;
   auto tracer_or = ThreadTracer::Create(model, order);
@@ -158,12 +159,13 @@ StatusOr<VolumeRun> RunBeam(const ThreadJob& job, const ThreadModel& model,
   for (size_t ib = 0; ib < n_in; ++ib) {
     for (size_t ob = 0; ob < n_out; ++ob) {
       const size_t c = fold ? Canonical(ib, ob) : ib * n_out + ob;
-      if (selected[ib]) cell_selected[c] = 1;
+      if (cells.empty() ? selected[ib] : cells[ib * n_out + ob]) cell_selected[c] = 1;
     }
   }
   // The table's sums in fixed point (see the tally below): 2^-28 and 2^-24 resolution.
   constexpr double kQ1 = 268435456.0, kQ2 = 16777216.0;
   std::vector<long long> S1(n_in * n_out * K, 0), S2(n_in * n_out * K, 0);
+  std::vector<uint64_t> tallies(n_in * n_out, 0);  // records per cell (VolumeRun::cell_tallies)
   auto work = [&](int task, uint64_t round) {
     BeamBatch out;
     out.frac.assign(n_alpha * K * 9, 0.0);
@@ -233,6 +235,7 @@ StatusOr<VolumeRun> RunBeam(const ThreadJob& job, const ThreadModel& model,
       for (size_t i = 0; i < order_buf.size();) {
         const uint32_t c = rec_cell[order_buf[i]];
         std::fill(acc.begin(), acc.end(), 0.0);
+        std::atomic_ref<uint64_t>(tallies[c]).fetch_add(1, std::memory_order_relaxed);
         for (; i < order_buf.size() && rec_cell[order_buf[i]] == c; ++i) {
           const double* w = &rec_w[static_cast<size_t>(order_buf[i]) * K];
           for (size_t bnd = 0; bnd < K; ++bnd) acc[bnd] += w[bnd];
@@ -295,7 +298,7 @@ StatusOr<VolumeRun> RunBeam(const ThreadJob& job, const ThreadModel& model,
       const size_t src = fold ? Canonical(c / n_out, c % n_out) : c;
       // Folded: each of the orbit's four cells gets a quarter of every photon's tally.
       const double f1 = fold ? 0.25 : 1.0, f2 = f1 * f1;
-      if (!selected[c / n_out]) continue;
+      if (!(cells.empty() ? selected[c / n_out] : cells[c])) continue;
       for (size_t k = 0; k < K; ++k) {
         const size_t i = c * K + k, is = src * K + k;
         if (S1[is] == 0) continue;
@@ -314,6 +317,7 @@ StatusOr<VolumeRun> RunBeam(const ThreadJob& job, const ThreadModel& model,
     if (AfterRound(job, clock, run.photons, budget, run.error, &run)) break;
   }
   finish();
+  run.cell_tallies = std::move(tallies);
 
   // Cross-section between inclination bands: Q / R = 4 pi integral sin^2 a P(Ao | a) da
   // = 2 pi^2 P_domain E[w 1{Ai} 1{Ao}].

@@ -18,6 +18,9 @@ struct VolumeRun {
   std::vector<FractionRow> fractions; // [alpha_bin * bands + band]
   std::vector<double> cross, cross_se; // kBeam: [(alpha_i bin * n + alpha_o bin) * bands + band]
   TraceCounters counters;
+  // kBeam: (photon, cell) records added to each table cell (canonical cells when folding; the
+  // counter that proves which cells a job tallies, issue 7). Empty for kVsf.
+  std::vector<uint64_t> cell_tallies;
   uint64_t photons = 0;
   double error = 0;
   bool stopped_by_target = false, stopped_by_time = false, cancelled = false;
@@ -56,10 +59,14 @@ void RunRound(int threads, int tasks, uint64_t round, Work& work, Merge& merge) 
   for (auto& b : out) merge(std::move(b));
 }
 
+// `selected`: per incident bin, the bins to fill. `cells`: per table cell (ib * n_out + ob), the
+// cells to tally and output (effects.pairs); empty: every cell of the selected incident bins.
 StatusOr<VolumeRun> RunBeam(const ThreadJob& job, const ThreadModel& model,
-                            const std::vector<uint8_t>& selected, uint64_t task_offset, RunClock& clock);
+                            const std::vector<uint8_t>& selected, const std::vector<uint8_t>& cells,
+                            uint64_t task_offset, RunClock& clock);
 StatusOr<VolumeRun> RunVsf(const ThreadJob& job, const ThreadModel& model,
-                           const std::vector<uint8_t>& selected, uint64_t task_offset, RunClock& clock);
+                           const std::vector<uint8_t>& selected, const std::vector<uint8_t>& cells,
+                           uint64_t task_offset, RunClock& clock);
 
 // Projected solid angle of an outgoing bin and solid angle of an incident bin.
 double ProjectedSolidAngle(const BrdfGrid& g, size_t to, size_t po);

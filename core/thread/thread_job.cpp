@@ -48,6 +48,30 @@ Status ThreadJob::Validate() const {
     const Vec3& w = effects.incident_directions[i];
     if (!IsFinite(w) || std::abs(Length(w) - 1) > 1e-6)
       return InvalidArgument("effects.incident_directions[" + std::to_string(i) + "]", "must be a unit vector");
+    if (!effects.transmission && w.z < 0)
+      return InvalidArgument("effects.incident_directions[" + std::to_string(i) + "]",
+                             "is a transmission direction (theta > 90 degrees) but effects.transmission is false");
+  }
+  if (!effects.transmission) {
+    bool edge = false;
+    for (double e : grid.theta_in.edges()) edge = edge || std::abs(e - 0.5 * kPi) < 1e-12;
+    if (!edge) return InvalidArgument("effects.transmission", "false needs a theta_in bin edge at 90 degrees");
+  }
+  for (size_t i = 0; i < effects.pairs.size(); ++i) {
+    const std::string f = "effects.pairs[" + std::to_string(i) + "]";
+    const Vec3 &wi = effects.pairs[i].wi, &wo = effects.pairs[i].wo;
+    if (!IsFinite(wi) || std::abs(Length(wi) - 1) > 1e-6) return InvalidArgument(f + ".wi", "must be a unit vector");
+    if (!IsFinite(wo) || std::abs(Length(wo) - 1) > 1e-6) return InvalidArgument(f + ".wo", "must be a unit vector");
+    if (wo.z < 0) return InvalidArgument(f + ".wo", "must lie in B's upper hemisphere (theta <= 90 degrees)");
+    if (!effects.transmission && wi.z < 0)
+      return InvalidArgument(f + ".wi", "is a transmission direction (theta > 90 degrees) but effects.transmission is false");
+  }
+  if (effects.rgb) {
+    if (effects.rgb->bands != model.bands.size() || effects.rgb->weights.size() != 3 * model.bands.size())
+      return InvalidArgument("effects.rgb", "weights for " + std::to_string(effects.rgb->bands) +
+                                                " bands, the model has " + std::to_string(model.bands.size()));
+    for (double w : effects.rgb->weights)
+      if (!std::isfinite(w)) return InvalidArgument("effects.rgb", "weights must be finite");
   }
   return Status::Ok();
 }
@@ -74,6 +98,24 @@ StatusOr<TabulatedBrdf> ThreadResult::ToTable(BrdfMetadata meta) const {
   for (size_t i = 0; i < volume.size(); ++i) {
     v[i] = static_cast<float>(volume[i] + surface[i / bands()]);
     e[i] = static_cast<float>(volume_se[i]);
+  }
+  return TabulatedBrdf::Create(grid, std::move(meta), std::move(v), std::move(e));
+}
+
+StatusOr<TabulatedBrdf> ThreadResult::ToRgbTable(BrdfMetadata meta) const {
+  if (!rgb) return FailedPrecondition("the job asked for no RGB channels (effects.rgb)");
+  meta.wavelengths_nm = {1, 2, 3};
+  meta.convention = kThreadConvention;
+  meta.value_units = "1/sr";
+  meta.model_version += "; rgb_channels " + rgb->names[0] + "," + rgb->names[1] + "," + rgb->names[2] +
+                        " at nominal wavelengths 1,2,3 nm";
+  meta.photons_per_incident_bin.assign(grid.incident_bins(), 0);
+  for (size_t i = 0; i < grid.incident_bins(); ++i)
+    if (incident_selected[i]) meta.photons_per_incident_bin[i] = photons_launched;
+  std::vector<float> v(rgb->volume.size()), e(rgb->volume.size());
+  for (size_t i = 0; i < v.size(); ++i) {
+    v[i] = static_cast<float>(rgb->volume[i] + rgb->surface[i]);
+    e[i] = static_cast<float>(rgb->volume_se[i]);
   }
   return TabulatedBrdf::Create(grid, std::move(meta), std::move(v), std::move(e));
 }
@@ -209,6 +251,36 @@ bool AfterRound(const ThreadJob& job, RunClock& clock, uint64_t done, uint64_t b
 
 }  // namespace internal
 
+namespace {
+
+// The channels C_j = sum_k W_jk f_k per cell (ThreadResult::Rgb).
+ThreadResult::Rgb RgbChannels(const RgbBandWeights& w, SpectralMode mode, const ThreadResult& r) {
+  ThreadResult::Rgb out;
+  out.names = w.names;
+  const size_t K = r.bands(), cells = r.surface.size();
+  out.volume.assign(cells * 3, 0.0);
+  out.volume_se.assign(cells * 3, 0.0);
+  out.surface.assign(cells * 3, 0.0);
+  for (size_t j = 0; j < 3; ++j) {
+    double wsum = 0;
+    for (size_t k = 0; k < K; ++k) wsum += w(j, k);
+    for (size_t c = 0; c < cells; ++c) {
+      double v = 0, e = 0;
+      for (size_t k = 0; k < K; ++k) {
+        const double wk = w(j, k), se = r.volume_se[c * K + k];
+        v += wk * r.volume[c * K + k];
+        e += mode == SpectralMode::kShared ? std::abs(wk) * se : wk * wk * se * se;
+      }
+      out.volume[c * 3 + j] = v;
+      out.volume_se[c * 3 + j] = mode == SpectralMode::kShared ? e : std::sqrt(e);
+      out.surface[c * 3 + j] = wsum * r.surface[c];  // the surface part is the same in every band
+    }
+  }
+  return out;
+}
+
+}  // namespace
+
 StatusOr<ThreadResult> RunThreadJob(const ThreadJob& job) {
   WEFT_RETURN_IF_ERROR(job.Validate());
   internal::RunClock clock;
@@ -218,19 +290,46 @@ StatusOr<ThreadResult> RunThreadJob(const ThreadJob& job) {
   for (const ThreadBand& b : job.model.bands) res.wavelengths_nm.push_back(b.wavelength_nm);
   const size_t n_in = job.grid.incident_bins(), n_out = job.grid.outgoing_bins();
 
-  // Incident selection.
-  res.incident_selected.assign(n_in, job.effects.incident_directions.empty() ? 1 : 0);
-  for (const Vec3& w : job.effects.incident_directions) {
+  // Selection (docs/effects.md): incident bins (rows) and cells.
+  const ThreadEffects& fx = job.effects;
+  const bool all_rows = fx.incident_directions.empty() && fx.pairs.empty();
+  res.incident_selected.assign(n_in, all_rows ? 1 : 0);
+  std::vector<uint8_t> full_row(n_in, all_rows ? 1 : 0);
+  for (const Vec3& w : fx.incident_directions) {
     const int ib = internal::IncidentBin(job.grid, w);
-    if (ib >= 0) res.incident_selected[static_cast<size_t>(ib)] = 1;
+    if (ib >= 0) res.incident_selected[static_cast<size_t>(ib)] = full_row[static_cast<size_t>(ib)] = 1;
   }
+  std::vector<uint8_t> cells;  // empty: every cell of the selected rows
+  if (!fx.pairs.empty()) {
+    cells.assign(n_in * n_out, 0);
+    for (size_t ib = 0; ib < n_in; ++ib)
+      if (full_row[ib]) std::fill(cells.begin() + ib * n_out, cells.begin() + (ib + 1) * n_out, 1);
+    for (const ThreadEffects::Pair& p : fx.pairs) {
+      const int ib = internal::IncidentBin(job.grid, p.wi), ob = internal::OutgoingBin(job.grid, p.wo);
+      if (ib < 0 || ob < 0) continue;
+      res.incident_selected[static_cast<size_t>(ib)] = 1;
+      cells[static_cast<size_t>(ib) * n_out + static_cast<size_t>(ob)] = 1;
+    }
+  }
+  if (!fx.transmission) {  // rows with theta_in > 90 degrees (Validate: an edge at 90)
+    for (size_t ti = 0; ti < job.grid.theta_in.bins(); ++ti) {
+      if (job.grid.theta_in.edges()[ti] < 0.5 * kPi - 1e-12) continue;
+      for (size_t pi = 0; pi < job.grid.phi_in.bins(); ++pi) {
+        const size_t ib = ti * job.grid.phi_in.bins() + pi;
+        res.incident_selected[ib] = 0;
+        if (!cells.empty()) std::fill(cells.begin() + ib * n_out, cells.begin() + (ib + 1) * n_out, 0);
+      }
+    }
+  }
+  res.cell_selected.assign(n_in * n_out, 0);
+  for (size_t c = 0; c < n_in * n_out; ++c)
+    res.cell_selected[c] = cells.empty() ? res.incident_selected[c / n_out] : cells[c];
 
   // Surface part (deterministic: no photons).
   res.surface.assign(n_in * n_out, 0.0);
   if (job.effects.surface) res.surface = SurfaceTable(job.grid, job.model.surface, 2);
-  for (size_t ib = 0; ib < n_in; ++ib)
-    if (!res.incident_selected[ib])
-      std::fill(res.surface.begin() + ib * n_out, res.surface.begin() + (ib + 1) * n_out, 0.0);
+  for (size_t c = 0; c < n_in * n_out; ++c)
+    if (!res.cell_selected[c]) res.surface[c] = 0.0;
 
   res.volume.assign(n_in * n_out * K, 0.0);
   res.volume_se.assign(res.volume.size(), 0.0);
@@ -238,8 +337,8 @@ StatusOr<ThreadResult> RunThreadJob(const ThreadJob& job) {
   if (job.effects.volume != VolumeEffect::kNone) {
     auto run_part = [&](const ThreadModel& m, uint64_t task_offset) {
       return job.estimator == Estimator::kBeam
-                 ? internal::RunBeam(job, m, res.incident_selected, task_offset, clock)
-                 : internal::RunVsf(job, m, res.incident_selected, task_offset, clock);
+                 ? internal::RunBeam(job, m, res.incident_selected, cells, task_offset, clock)
+                 : internal::RunVsf(job, m, res.incident_selected, cells, task_offset, clock);
     };
     std::vector<std::pair<size_t, internal::VolumeRun>> parts;  // (first band, run)
     if (job.spectral == SpectralMode::kShared || K == 1) {
@@ -280,12 +379,17 @@ StatusOr<ThreadResult> RunThreadJob(const ThreadJob& job) {
           res.cross_section_se[c * K + b0 + k] = run.cross_se[c * Kp + k];
         }
       res.counters.Add(run.counters);
+      if (!run.cell_tallies.empty()) {
+        res.cell_tallies.resize(run.cell_tallies.size(), 0);
+        for (size_t c = 0; c < run.cell_tallies.size(); ++c) res.cell_tallies[c] += run.cell_tallies[c];
+      }
       res.photons_launched += run.photons;
       res.stopped_by_target = res.stopped_by_target || run.stopped_by_target;
       res.stopped_by_time = res.stopped_by_time || run.stopped_by_time;
       if (run.cancelled) return Cancelled("thread job cancelled");
     }
   }
+  if (fx.rgb) res.rgb = RgbChannels(*fx.rgb, job.spectral, res);
   res.volume_error = EnergyWeightedError(job.grid, K, res.volume, res.volume_se, nullptr);
   res.total_error = EnergyWeightedError(job.grid, K, res.volume, res.volume_se, &res.surface);
   res.seconds = clock.Elapsed();

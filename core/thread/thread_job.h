@@ -16,8 +16,10 @@
 // job.progress from the calling thread only.
 #pragma once
 
+#include <array>
 #include <atomic>
 #include <cstdint>
+#include <optional>
 #include <functional>
 #include <string>
 #include <vector>
@@ -25,6 +27,7 @@
 #include "core/base/status.h"
 #include "core/base/vec3.h"
 #include "core/brdf/tabulated_brdf.h"
+#include "core/spectral/response.h"
 #include "core/thread/thread_model.h"
 #include "core/thread/tracer.h"
 
@@ -42,13 +45,31 @@ enum class VolumeEffect { kNone, kSingle, kMultiple };
 
 const char* EstimatorName(Estimator e);
 
+// What a job simulates (issue 7; docs/effects.md). Every table cell that is not computed is 0, and
+// ThreadResult::cell_selected says which cells are.
 struct ThreadEffects {
   bool surface = true;                          // Cook-Torrance part
   VolumeEffect volume = VolumeEffect::kMultiple;
+  // Transmission in the thread frame: light that reaches B from behind (theta_in > 90 deg, i.e.
+  // light that crossed the thread: exits on the far half of the circumference from the light,
+  // cos psi_B < 0). false: those incident cells are neither tallied nor output (0); the walk is
+  // unchanged (every photon may still leave on either half), and the R / T / A fractions per
+  // inclination are still reported. REQUIRES a theta_in edge at 90 degrees.
+  bool transmission = true;
   // Incident directions (unit vectors, thread frame, pointing to the light); empty: the full grid.
   // Each selects the table's incident cell holding it; cells not selected stay 0 and photons are
   // traced only for inclinations that can reach a selected cell.
   std::vector<Vec3> incident_directions;
+  // Incident-outgoing pairs (wi over the sphere, wo over B's upper hemisphere, unit vectors):
+  // each selects one cell (cell of wi, cell of wo); only those cells (plus the full rows of
+  // incident_directions) are tallied and output, and only the inclinations of the wi's are traced.
+  struct Pair {
+    Vec3 wi, wo;
+  };
+  std::vector<Pair> pairs;
+  // Three channels of an RGB renderer: C_j = sum_k weights(j, k) f_k over the job's bands
+  // (core/spectral/response.h; rgb.bands == model.bands.size()). Unset: no channels.
+  std::optional<RgbBandWeights> rgb;
 };
 
 struct ThreadAccuracy {
@@ -110,6 +131,19 @@ struct ThreadResult {
   std::vector<double> volume, volume_se;
   std::vector<double> surface;            // (ti, pi, to, po), the same for every band
   std::vector<uint8_t> incident_selected; // per incident bin
+  std::vector<uint8_t> cell_selected;     // per cell (ib * n_out + ob): computed (effects)
+  // kBeam: (photon, cell) tally records per cell (into the canonical cell of its orbit when
+  // folding), the counter that proves which cells were tallied. Empty for kVsf.
+  std::vector<uint64_t> cell_tallies;
+  // effects.rgb: the three channels (surface + volume = value), layout (ti, pi, to, po, channel).
+  // volume_se: SHARED spectral sampling: sum_k |W_jk| se_k (the bands share paths and are
+  // correlated; this bound holds for any correlation); INDEPENDENT: sqrt(sum_k W_jk^2 se_k^2)
+  // (independent bands: exact).
+  struct Rgb {
+    std::array<std::string, 3> names;
+    std::vector<double> volume, volume_se, surface;
+  };
+  std::optional<Rgb> rgb;
   int alpha_bins = 0;
   std::vector<FractionRow> fractions;     // [alpha_bin * bands + band]; kBeam only (empty for kVsf)
   // kBeam only: the thread's volume scattering cross-section per unit length between inclination
@@ -131,6 +165,10 @@ struct ThreadResult {
   // The thread BRDF (surface + volume) as a table; metadata gets wavelengths, convention, photon
   // counts and error estimates on top of `base` (job spec, model version).
   StatusOr<TabulatedBrdf> ToTable(BrdfMetadata base) const;
+  // effects.rgb: the channels as a table of three "bands". The EXR format names channels by
+  // wavelength, so the three get the nominal wavelengths 1, 2, 3 nm (metadata
+  // "rgb_channels" in model_version says which is which); `base` as for ToTable.
+  StatusOr<TabulatedBrdf> ToRgbTable(BrdfMetadata base) const;
 };
 
 StatusOr<ThreadResult> RunThreadJob(const ThreadJob& job);

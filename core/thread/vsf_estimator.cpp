@@ -38,7 +38,8 @@ constexpr size_t kMaxVsfEntries = 30'000'000;
 }  // namespace
 
 StatusOr<VolumeRun> RunVsf(const ThreadJob& job, const ThreadModel& model,
-                           const std::vector<uint8_t>& selected, uint64_t task_offset, RunClock& clock) {
+                           const std::vector<uint8_t>& selected, const std::vector<uint8_t>& cells,
+                           uint64_t task_offset, RunClock& clock) {
   const VolumeOrder order =
       job.effects.volume == VolumeEffect::kSingle ? VolumeOrder::kSingle : VolumeOrder::kMultiple;
   auto tracer_or = ThreadTracer::Create(model, order);
@@ -202,6 +203,7 @@ StatusOr<VolumeRun> RunVsf(const ThreadJob& job, const ThreadModel& model,
         }
       }
       for (size_t ob = 0; ob < n_out; ++ob) {
+        if (!cells.empty() && !cells[ib * n_out + ob]) continue;  // effects.pairs
         for (size_t k = 0; k < K; ++k) {
           double f = 0, var = 0;
           for (const auto& [e, c] : coef) {

@@ -1,6 +1,8 @@
 #include "proto/convert/thread_convert.h"
 
 #include <cmath>
+#include <cstdio>
+#include <optional>
 
 #include <google/protobuf/util/json_util.h>
 
@@ -30,6 +32,58 @@ StatusOr<BrdfGrid> ThreadGridFromResolution(double res, const std::string& field
   return BrdfGrid::ThreadGrid(nt, 4 * nt);
 }
 
+namespace {
+
+std::string FormatNumber(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.9g", v);
+  return buf;
+}
+
+// A thread-frame direction from degrees; theta in [0, max_theta_deg], phi finite (mod 360).
+StatusOr<Vec3> DirectionFromProto(const weft::v1::ThreadDirection& d, double max_theta_deg, const std::string& field) {
+  if (!(d.theta_deg() >= 0 && d.theta_deg() <= max_theta_deg))
+    return InvalidArgument(field + ".theta_deg", "must be in [0, " + FormatNumber(max_theta_deg) + "], got " +
+                                                     FormatNumber(d.theta_deg()));
+  if (!std::isfinite(d.phi_deg())) return InvalidArgument(field + ".phi_deg", "must be finite");
+  return DirectionFromAngles(d.theta_deg() * kPi / 180, std::fmod(d.phi_deg(), 360.0) * kPi / 180);
+}
+
+ResponseCurve CurveFromProto(const weft::v1::ResponseCurve& c) {
+  return {{c.wavelengths_nm().begin(), c.wavelengths_nm().end()}, {c.values().begin(), c.values().end()}};
+}
+
+}  // namespace
+
+StatusOr<RgbBandWeights> RgbWeightsFromProto(const weft::v1::RgbResponse& msg, const SpectralGrid& grid,
+                                             const std::string& field) {
+  const bool standard = msg.standard() != weft::v1::RgbResponse::STANDARD_UNSPECIFIED;
+  const bool curves[3] = {msg.has_red(), msg.has_green(), msg.has_blue()};
+  const char* names[3] = {"red", "green", "blue"};
+  for (int j = 0; j < 3; ++j) {
+    if (standard && curves[j])
+      return InvalidArgument(field + "." + names[j], "exclusive with " + field + ".standard");
+    if (!standard && !curves[j])
+      return InvalidArgument(field + "." + names[j], "required (three curves, or " + field + ".standard)");
+  }
+  Illuminant ill = standard ? Illuminant::kD65 : Illuminant::kE;
+  if (!msg.illuminant().empty()) {
+    auto p = ParseIlluminant(msg.illuminant(), field + ".illuminant");
+    if (!p.ok()) return p.status();
+    ill = *p;
+  }
+  RgbResponse resp;
+  if (standard) {
+    resp = StandardRgbResponse(msg.standard() == weft::v1::RgbResponse::CIE_XYZ ? StandardResponse::kCieXyz
+                                                                               : StandardResponse::kLinearSrgb,
+                               ill);
+  } else {
+    resp.curves = {CurveFromProto(msg.red()), CurveFromProto(msg.green()), CurveFromProto(msg.blue())};
+    resp.illuminant = ill;
+  }
+  return ComputeRgbBandWeights(grid, resp, field);
+}
+
 StatusOr<ConvertedThreadJob> ThreadJobFromProto(const weft::v1::JobSpec& spec) {
   ConvertedThreadJob out;
   thread::ThreadJob& job = out.job;
@@ -44,10 +98,19 @@ StatusOr<ConvertedThreadJob> ThreadJobFromProto(const weft::v1::JobSpec& spec) {
   auto grid = SpectralGridFromProto(spec.spectral_grid(), "spectral_grid");
   if (!grid.ok()) return grid.status();
 
-  // Bands: all, or the ones effects.band_wavelengths_nm names.
+  // Bands: all, the ones effects.band_wavelengths_nm names, or those effects.rgb needs.
   MediumComputeOptions mopt;
   mopt.field = "thread.medium";
   const auto& fx = spec.effects();
+  std::optional<RgbBandWeights> rgb;
+  if (fx.has_rgb()) {
+    if (fx.band_wavelengths_nm_size() > 0)
+      return InvalidArgument("effects.rgb", "exclusive with effects.band_wavelengths_nm (rgb decides the bands)");
+    auto w = RgbWeightsFromProto(fx.rgb(), *grid, "effects.rgb");
+    if (!w.ok()) return w.status();
+    mopt.bands = w->NeededBands();
+    rgb = w->Restricted(mopt.bands);
+  }
   for (int i = 0; i < fx.band_wavelengths_nm_size(); ++i) {
     const double wl = fx.band_wavelengths_nm(i);
     // The nearest band within 1e-9 nm (on grids finer than that, the nearest, not the last).
@@ -92,14 +155,23 @@ StatusOr<ConvertedThreadJob> ThreadJobFromProto(const weft::v1::JobSpec& spec) {
     case weft::v1::ThreadEffects::SINGLE: job.effects.volume = thread::VolumeEffect::kSingle; break;
     default: job.effects.volume = thread::VolumeEffect::kMultiple; break;
   }
+  job.effects.transmission = fx.has_transmission() ? fx.transmission() : true;
   for (int i = 0; i < fx.incident_directions_size(); ++i) {
-    const auto& d = fx.incident_directions(i);
-    if (!(d.theta_deg() >= 0 && d.theta_deg() <= 180) || !std::isfinite(d.phi_deg()))
-      return InvalidArgument("effects.incident_directions[" + std::to_string(i) + "].theta_deg",
-                             "must be in [0, 180] (and phi_deg finite)");
-    job.effects.incident_directions.push_back(
-        DirectionFromAngles(d.theta_deg() * kPi / 180, std::fmod(d.phi_deg(), 360.0) * kPi / 180));
+    auto w = DirectionFromProto(fx.incident_directions(i), 180, "effects.incident_directions[" + std::to_string(i) + "]");
+    if (!w.ok()) return w.status();
+    job.effects.incident_directions.push_back(*w);
   }
+  for (int i = 0; i < fx.pairs_size(); ++i) {
+    const std::string f = "effects.pairs[" + std::to_string(i) + "]";
+    if (!fx.pairs(i).has_wi()) return InvalidArgument(f + ".wi", "required");
+    if (!fx.pairs(i).has_wo()) return InvalidArgument(f + ".wo", "required");
+    auto wi = DirectionFromProto(fx.pairs(i).wi(), 180, f + ".wi");
+    if (!wi.ok()) return wi.status();
+    auto wo = DirectionFromProto(fx.pairs(i).wo(), 90, f + ".wo");
+    if (!wo.ok()) return wo.status();
+    job.effects.pairs.push_back({*wi, *wo});
+  }
+  job.effects.rgb = std::move(rgb);
 
   // Accuracy, seed, estimator.
   const auto& acc = spec.accuracy();

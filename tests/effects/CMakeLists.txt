@@ -1,0 +1,6 @@
+# Issue 7, "simulate only what the scene calls for" (docs/effects.md): counters prove the engine
+# runs only what a job asks for.
+weft_test(effects_test SOURCES thread_effects_test.cpp response_test.cpp LIBS weft_thread weft_spectral)
+if(TARGET weft_spec)
+  weft_test(effects_convert_test SOURCES convert_test.cpp LIBS weft_spec)
+endif()
