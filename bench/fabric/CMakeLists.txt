@@ -1,1 +1,5 @@
 weft_bench(fabric_bench SOURCES fabric_bench.cpp LIBS weft_fabric)
+if(TARGET weft_spec)
+  add_executable(fabric_example fabric_example.cpp)
+  target_link_libraries(fabric_example PRIVATE weft_fabric weft_spec)
+endif()

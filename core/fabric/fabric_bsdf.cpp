@@ -100,6 +100,41 @@ void Accumulate(FabricMcCounters& a, const FabricMcCounters& b) {
   a.max_bounces = std::max(a.max_bounces, b.max_bounces);
 }
 
+// Per-ray sums of the weight leaving into each outgoing cell and of R, T: with exit splitting a ray
+// may contribute to many cells, and the standard errors need the per-ray totals.
+class RayTally {
+ public:
+  RayTally(size_t n_out, size_t K) : acc_(n_out * K, 0.0), r_(K, 0.0), t_(K, 0.0), K_(K) {}
+  void Add(int cell, bool top, const double* w, double scale) {
+    if (cell >= 0) {
+      double* a = &acc_[cell * K_];
+      if (std::all_of(a, a + K_, [](double v) { return v == 0; })) touched_.push_back(cell);
+      for (size_t k = 0; k < K_; ++k) a[k] += w[k] * scale;
+    }
+    double* rt = top ? r_.data() : t_.data();
+    for (size_t k = 0; k < K_; ++k) rt[k] += w[k] * scale;
+  }
+  void FlushInto(CellTally* t) {
+    for (int cell : touched_)
+      for (size_t k = 0; k < K_; ++k) {
+        double& a = acc_[cell * K_ + k];
+        t->sum[cell * K_ + k] += a;
+        t->sum2[cell * K_ + k] += a * a;
+        a = 0;
+      }
+    touched_.clear();
+    for (size_t k = 0; k < K_; ++k) {
+      t->r[k] += r_[k]; t->r2[k] += r_[k] * r_[k]; r_[k] = 0;
+      t->t[k] += t_[k]; t->t2[k] += t_[k] * t_[k]; t_[k] = 0;
+    }
+  }
+
+ private:
+  std::vector<double> acc_, r_, t_;
+  std::vector<int> touched_;
+  size_t K_;
+};
+
 void TraceCell(const TileScene& scene, const ThreadSampler& warp, const ThreadSampler& weft, const BrdfGrid& grid,
                size_t K, const FabricMcOptions& o, size_t cell, CellTally* tally) {
   const size_t n_pi = grid.phi_in.bins(), n_po = grid.phi_out.bins();
@@ -112,9 +147,18 @@ void TraceCell(const TileScene& scene, const ThreadSampler& warp, const ThreadSa
   tally->r.assign(K, 0.0); tally->r2.assign(K, 0.0); tally->t.assign(K, 0.0); tally->t2.assign(K, 0.0);
   FabricMcCounters& c = tally->c;
   Rng rng(o.seed, cell, 0);
-  std::vector<double> w(K);
+  std::vector<double> w(K), wj(K), w_next(K);
+  RayTally ray(grid.outgoing_bins(), K);
   const auto& yarns = scene.geometry().yarns();
   const double off = scene.SpawnOffset();
+  const int M = o.exit_splits;
+  const double inv_m = 1.0 / M;
+  auto out_cell = [&](const Vec3& d) {
+    double th, phi;
+    AnglesFromDirection(d, &th, &phi);
+    const int to = grid.theta_out.Find(th), po = grid.phi_out.Find(phi);
+    return to >= 0 && po >= 0 ? static_cast<int>(to * n_po + po) : -1;
+  };
   for (uint64_t n = 0; n < o.photons_per_cell; ++n) {
     ++c.rays;
     // Step 1: incident direction uniform in projected solid angle over the cell (sin^2 theta
@@ -126,51 +170,67 @@ void TraceCell(const TileScene& scene, const ThreadSampler& warp, const ThreadSa
     Vec3 pos(rng.Uniform() * scene.tile_x(), rng.Uniform() * scene.tile_y(), scene.z_top() + 1.0);
     Vec3 dir = -wi;
     std::fill(w.begin(), w.end(), 1.0);
+    TraceResult tr = scene.Trace(pos, dir);
+    if (tr.outcome == TraceOutcome::kWrapLimit) { ++c.lost_wrap_limit; continue; }
+    if (tr.outcome != TraceOutcome::kHit) {
+      // Through a gap, unscattered: the direct transmission (or, for a ray launched upwards, none).
+      const bool top = tr.outcome == TraceOutcome::kEscapedTop;
+      ++(top ? c.escaped_top : c.escaped_bottom);
+      const int oc = out_cell(dir);
+      ray.Add(oc, top, w.data(), 1.0);
+      if (oc >= 0)
+        for (size_t k = 0; k < K; ++k) tally->direct[oc * K + k] += w[k];
+      ray.FlushInto(tally);
+      continue;
+    }
+    // Invariant: tr is a hit of the ray (pos, dir) carrying weight w after `bounce` scatterings.
     for (int bounce = 0;; ++bounce) {
-      const TraceResult tr = scene.Trace(pos, dir);
-      if (tr.outcome == TraceOutcome::kWrapLimit) { ++c.lost_wrap_limit; break; }
-      if (tr.outcome == TraceOutcome::kEscapedTop || tr.outcome == TraceOutcome::kEscapedBottom) {
-        // Step 2: escape; tally the exit direction's cell.
-        const bool top = tr.outcome == TraceOutcome::kEscapedTop;
-        ++(top ? c.escaped_top : c.escaped_bottom);
-        double th, phi;
-        AnglesFromDirection(dir, &th, &phi);
-        const int to = grid.theta_out.Find(th), po = grid.phi_out.Find(phi);
-        for (size_t k = 0; k < K; ++k) {
-          if (to >= 0 && po >= 0) {
-            const size_t i = (to * n_po + po) * K + k;
-            tally->sum[i] += w[k];
-            tally->sum2[i] += w[k] * w[k];
-            if (bounce == 0) tally->direct[i] += w[k];
-          }
-          (top ? tally->r : tally->t)[k] += w[k];
-          (top ? tally->r2 : tally->t2)[k] += w[k] * w[k];
-        }
-        c.max_bounces = std::max<uint64_t>(c.max_bounces, bounce);
-        break;
-      }
       if (bounce >= o.max_bounces) { ++c.lost_bounce_limit; break; }
-      // Step 3: scattering by the yarn that was hit (local-cylinder model, thread_sampler.h).
+      // Step 2: scattering by the yarn that was hit (thread_sampler.h), split into M exits that
+      // share the history: each exit that escapes is tallied with weight w f_j / M; the ray
+      // continues from exit 0 if that one hits a yarn (with its full weight w f_0).
       ++c.hits;
-      const TileHit& h = tr.hit;
+      const TileHit h = tr.hit;
       if (Dot(dir, h.n) > 0) ++c.inside_hits;
       const ThreadSampler& s = h.thread.kind == YarnKind::kWarp ? warp : weft;
-      const ThreadScatter sc = s.Sample(-dir, h.tangent, h.n, rng, w.data());
-      if (sc.absorbed) { ++c.absorbed; break; }
-      const double r = yarns[h.yarn].radius_um;
-      const Vec3 axis_point = h.p - h.n * r;
-      pos = axis_point + sc.n_b * (r + off);
-      dir = sc.wo;
-      // Step 4: Russian roulette on the largest band weight.
-      double wmax = 0;
-      for (double v : w) wmax = std::max(wmax, v);
-      if (wmax <= 0) { ++c.absorbed; break; }
-      if (o.roulette_threshold > 0 && wmax < o.roulette_threshold) {
-        const double q = wmax / o.roulette_threshold;
-        if (rng.Uniform() >= q) { ++c.roulette_kills; break; }
-        for (double& v : w) v /= q;
+      const Vec3 axis_point = h.p - h.n * yarns[h.yarn].radius_um;
+      const Vec3 wi_hit = -dir;
+      bool cont = false;
+      for (int j = 0; j < M; ++j) {
+        std::copy(w.begin(), w.end(), wj.begin());
+        const ThreadScatter sc = s.Sample(wi_hit, h.tangent, h.n, rng, wj.data());
+        double wmax = 0;
+        for (double v : wj) wmax = std::max(wmax, v);
+        if (sc.absorbed || wmax <= 0) { if (j == 0) ++c.absorbed; continue; }
+        // Step 3: Russian roulette on the largest band weight.
+        if (o.roulette_threshold > 0 && wmax < o.roulette_threshold) {
+          const double q = wmax / o.roulette_threshold;
+          if (rng.Uniform() >= q) { if (j == 0) ++c.roulette_kills; continue; }
+          for (double& v : wj) v /= q;
+        }
+        const Vec3 pj = axis_point + sc.n_b * (yarns[h.yarn].radius_um + off);
+        const TraceResult tj = scene.Trace(pj, sc.wo);
+        if (tj.outcome == TraceOutcome::kWrapLimit) { ++c.lost_wrap_limit; continue; }
+        if (tj.outcome != TraceOutcome::kHit) {
+          // Step 4: escape; tally the exit direction's cell.
+          const bool top = tj.outcome == TraceOutcome::kEscapedTop;
+          ++(top ? c.escaped_top : c.escaped_bottom);
+          ray.Add(out_cell(sc.wo), top, wj.data(), inv_m);
+          c.max_bounces = std::max<uint64_t>(c.max_bounces, bounce + 1);
+          continue;
+        }
+        if (j == 0) {
+          cont = true;
+          tr = tj;
+          pos = pj;
+          dir = sc.wo;
+          std::copy(wj.begin(), wj.end(), w_next.begin());
+        }
       }
+      if (!cont) break;
+      std::swap(w, w_next);
     }
+    ray.FlushInto(tally);
   }
 }
 
@@ -193,6 +253,7 @@ StatusOr<FabricMcResult> RunFabricMonteCarlo(const TileScene& scene, const Threa
   if (o.photons_per_cell < 2) return InvalidArgument("photons_per_cell", "must be >= 2");
   if (o.threads < 1) return InvalidArgument("threads", "must be >= 1");
   if (o.max_bounces < 1) return InvalidArgument("max_bounces", "must be >= 1");
+  if (o.exit_splits < 1) return InvalidArgument("exit_splits", "must be >= 1");
   const size_t n_in = grid.incident_bins(), n_out = grid.outgoing_bins();
   std::vector<int> cells = o.incident_cells;
   if (cells.empty())

@@ -46,11 +46,18 @@ struct FabricMcOptions {
   int threads = 1;                    // worker threads, >= 1
   int max_bounces = 256;              // thread scatterings per ray; beyond: counted as lost (absorbed)
   double roulette_threshold = 0.05;   // Russian roulette below this largest band weight (0: off)
+  // Exit splitting: at every thread scattering, this many exits are drawn for the same hit; each
+  // one that escapes is tallied with 1/exit_splits of its weight, and the ray continues from the
+  // first if it hits a yarn. Unbiased for any value; >= 1 (1: one exit per scattering).
+  // bench/README.md ("fabric") has the measured error and time per value.
+  int exit_splits = 1;
   // Incident cells to fill (ti * n_phi_in + pi), empty: all. Others stay 0.
   std::vector<int> incident_cells;
   const std::atomic<bool>* cancel = nullptr;  // polled between incident cells
 };
 
+// With exit_splits > 1: escaped_top/bottom and lost_wrap_limit count every split exit;
+// absorbed and roulette_kills the continuing exit only.
 struct FabricMcCounters {
   uint64_t rays = 0, hits = 0, escaped_top = 0, escaped_bottom = 0, absorbed = 0, roulette_kills = 0;
   uint64_t lost_bounce_limit = 0, lost_wrap_limit = 0, inside_hits = 0, max_bounces = 0;

@@ -287,4 +287,22 @@ std::string ThreadSampler::ToString() const {
   return s.str();
 }
 
+StatusOr<TabulatedBrdf> ThreadSurfacePart(const thread::ThreadJob& job, const TabulatedBrdf& table) {
+  const BrdfGrid& g = table.grid();
+  if (job.grid.incident_bins() != g.incident_bins() || job.grid.outgoing_bins() != g.outgoing_bins() ||
+      job.grid.theta_in.edges() != g.theta_in.edges() || job.grid.phi_out.edges() != g.phi_out.edges())
+    return InvalidArgument("thread_table.grid", "the table's grid is not the thread job's grid");
+  BrdfMetadata m = table.metadata();
+  m.model_version += " (surface part)";
+  auto out = TabulatedBrdf::Create(g, m);
+  if (!out.ok()) return out.status();
+  if (!job.effects.surface) return out;
+  const std::vector<double> surf = thread::SurfaceTable(g, job.model.surface, 2);
+  auto v = out->mutable_values();
+  const size_t K = table.bands();
+  for (size_t c = 0; c < surf.size(); ++c)
+    for (size_t k = 0; k < K; ++k) v[c * K + k] = static_cast<float>(surf[c]);
+  return out;
+}
+
 }  // namespace weft::fabric

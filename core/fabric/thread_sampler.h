@@ -54,6 +54,7 @@
 #include "core/base/status.h"
 #include "core/base/vec3.h"
 #include "core/brdf/tabulated_brdf.h"
+#include "core/thread/thread_job.h"
 
 namespace weft::fabric {
 
@@ -126,5 +127,12 @@ class ThreadSampler {
   int LocalCell(const Vec3& wi_local) const;  // -1: none
   void BuildLocal(const TabulatedBrdf& local, const std::vector<double>& omega_perp);
 };
+
+// The local part of a thread engine result, for ThreadSamplerOptions::local_part: its surface
+// (Cook-Torrance) reflection, recomputed from the job exactly as RunThreadJob tabulates it
+// (thread::SurfaceTable, 2 x 2 directions per cell), on the grid and bands of `table` (the job's
+// table); all zero when job.effects.surface is off. The surface reflection leaves where the light
+// entered, so the fabric Monte Carlo samples it at the hit point (docs/fabric.md).
+StatusOr<TabulatedBrdf> ThreadSurfacePart(const thread::ThreadJob& job, const TabulatedBrdf& table);
 
 }  // namespace weft::fabric

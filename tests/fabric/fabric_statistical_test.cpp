@@ -118,6 +118,46 @@ TEST(FabricMcStatistical, ForgettingTheEntryOfASurfaceLawBreaksReciprocity) {
   EXPECT_GT(z.sum_z2 / z.n, 1 + 5 * std::sqrt(2.0 / z.n));
 }
 
+TEST(FabricMcStatistical, ExitSplittingIsUnbiasedWithCorrectErrors) {
+  // The same cloth without and with 8 exits per scattering, independent seeds: every reflection
+  // and transmission cell agrees within the combined standard errors (criteria at the top of the
+  // file; too small standard errors of either estimator would push mean z^2 above 1). Plain weave,
+  // Lambertian surface threads (local), 2 bands of different albedo.
+  auto geo = PlainGeometry(100, 20);
+  auto scene = TileScene::Build(geo).value();
+  const auto table = LambertianThread(0.8, 9, 36, 2);
+  auto v = const_cast<TabulatedBrdf&>(table).mutable_values();
+  for (size_t i = 1; i < v.size(); i += 2) v[i] *= 0.5f;  // band 1: albedo 0.4
+  ThreadSamplerOptions so;
+  so.local_part = &table;
+  auto s = ThreadSampler::Build(table, so).value();
+  const BrdfGrid g = BrdfGrid::FabricGrid(3, 8);
+  FabricMcOptions o;
+  o.photons_per_cell = 12000;
+  o.threads = 2;
+  auto plain = RunFabricMonteCarlo(scene, s, s, g, {500, 510}, o).value();
+  o.seed = 2;
+  o.exit_splits = 8;
+  o.photons_per_cell = 3000;
+  auto split = RunFabricMonteCarlo(scene, s, s, g, {500, 510}, o).value();
+  auto a = plain.ToTable({}).value(), b = split.ToTable({}).value();
+  ZStats z;
+  double err_a = 0, err_b = 0;
+  for (size_t k = 0; k < 2; ++k) {
+    for (size_t ti = 0; ti < 3; ++ti)
+      for (size_t pi = 0; pi < 8; ++pi)
+        for (size_t to = 0; to < 6; ++to)
+          for (size_t po = 0; po < 8; ++po)
+            z.Add(a.value(ti, pi, to, po, k), a.stderr_at(ti, pi, to, po, k), b.value(ti, pi, to, po, k),
+                  b.stderr_at(ti, pi, to, po, k));
+    err_a = std::max(err_a, a.EnergyWeightedRelativeError(k));
+    err_b = std::max(err_b, b.EnergyWeightedRelativeError(k));
+  }
+  std::printf("exit splitting: 12000 rays x 1 exit: error %.4f in %.2f s; 3000 rays x 8 exits: error %.4f in %.2f s\n",
+              err_a, plain.seconds, err_b, split.seconds);
+  z.Expect("exit splitting 8 vs 1 (plain weave, 2 bands, all cells)");
+}
+
 TEST(FabricMcStatistical, PlainWeaveIsSymmetricUnderQuarterTurn) {
   // Identical warp and weft in a plain weave: rotating the cloth by 90 deg about the normal maps it
   // onto itself (shifted by one spacing), so f(phi_i, phi_o) = f(phi_i + 90, phi_o + 90) in every

@@ -142,6 +142,29 @@ TEST(ThreadSampler, LocalAndTransportedPartsAddUp) {
   EXPECT_GT(at_hit, n / 5);  // the local part is drawn (q = 0.25 / 0.9)
 }
 
+TEST(ThreadSampler, SurfacePartIsTheThreadEnginesSurfaceTable) {
+  // ThreadSurfacePart recomputes what RunThreadJob tabulates as ThreadResult::surface.
+  thread::ThreadJob job;
+  job.model.bands = {thread::ThreadBand{500, 0, 0.01, nullptr}, thread::ThreadBand{600, 0, 0.02, nullptr}};
+  job.grid = BrdfGrid::ThreadGrid(3, 8);
+  job.effects.volume = thread::VolumeEffect::kNone;
+  job.accuracy.photons = 64;
+  auto r = thread::RunThreadJob(job);
+  ASSERT_TRUE(r.ok()) << r.status().ToString();
+  auto table = r->ToTable({}).value();
+  auto part = ThreadSurfacePart(job, table);
+  ASSERT_TRUE(part.ok()) << part.status().ToString();
+  ASSERT_EQ(part->bands(), 2u);
+  double max_surface = 0;
+  for (size_t c = 0; c < r->surface.size(); ++c) {
+    max_surface = std::max(max_surface, r->surface[c]);
+    for (size_t k = 0; k < 2; ++k) ASSERT_FLOAT_EQ(part->values()[c * 2 + k], static_cast<float>(r->surface[c])) << c;
+  }
+  EXPECT_GT(max_surface, 0);
+  job.effects.surface = false;
+  EXPECT_EQ(ThreadSurfacePart(job, table)->values()[0], 0.0f);
+}
+
 TEST(ThreadSampler, RejectsWrongConvention) {
   auto table = LambertianThread(1.0, 3, 8);
   table.mutable_metadata().convention = kFabricConvention;
@@ -204,6 +227,33 @@ TEST(FabricMc, WhiteThreadsConserveEnergy) {
   }
 }
 
+TEST(FabricMc, WhiteThreadsConserveEnergyWithExitSplitting) {
+  // With 4 exits per scattering a ray's tallied weight is no longer exactly 1 (each escaping split
+  // carries 1/4), but its expectation is: R + T = 1 within 4 standard errors (se_R + se_T bounds
+  // the error of the sum), in every incident cell. Local (surface) Lambertian law of albedo 1.
+  auto geo = PlainGeometry(100, 20);
+  auto scene = TileScene::Build(geo).value();
+  const auto table = LambertianThread(1.0, 9, 36);
+  ThreadSamplerOptions so;
+  so.local_part = &table;
+  auto white = ThreadSampler::Build(table, so).value();
+  const BrdfGrid g = BrdfGrid::FabricGrid(3, 4);
+  FabricMcOptions o;
+  o.photons_per_cell = 2000;
+  o.max_bounces = 1000;
+  o.exit_splits = 4;
+  o.roulette_threshold = 0;
+  auto r = RunFabricMonteCarlo(scene, white, white, g, {500}, o).value();
+  EXPECT_LT(r.counters.lost_bounce_limit + r.counters.lost_wrap_limit, 1e-3 * r.counters.rays) << r.counters.ToString();
+  for (size_t c = 0; c < g.incident_bins(); ++c) {
+    const auto& f = r.fractions[c];
+    EXPECT_NEAR(f.reflected + f.transmitted, 1.0, 4 * (f.reflected_se + f.transmitted_se) + 1e-3) << "cell " << c;
+    EXPECT_GT(f.reflected_se, 0);
+  }
+  o.exit_splits = 0;
+  EXPECT_FALSE(RunFabricMonteCarlo(scene, white, white, g, {500}, o).ok());
+}
+
 TEST(FabricMc, DeterministicForAnyThreadCount) {
   auto geo = PlainGeometry(100, 20);
   auto scene = TileScene::Build(geo).value();
@@ -216,6 +266,12 @@ TEST(FabricMc, DeterministicForAnyThreadCount) {
   auto b = RunFabricMonteCarlo(scene, s, s, g, {500, 510}, o).value();
   EXPECT_EQ(a.value, b.value);
   EXPECT_EQ(a.se, b.se);
+  o.exit_splits = 3;
+  auto c = RunFabricMonteCarlo(scene, s, s, g, {500, 510}, o).value();
+  o.threads = 1;
+  auto d = RunFabricMonteCarlo(scene, s, s, g, {500, 510}, o).value();
+  EXPECT_EQ(c.value, d.value);
+  EXPECT_EQ(c.se, d.se);
 }
 
 TEST(FabricMc, ValidatesInputs) {
