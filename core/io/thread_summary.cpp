@@ -46,7 +46,30 @@ std::string ThreadSummaryJson(const thread::ThreadJob& job, const thread::Thread
     }
     s << "]}";
   }
-  s << "\n  ]\n}\n";
+  s << "\n  ]";
+  // effects.rgb (docs/effects.md): the channels' band weights and R / T / A per channel.
+  if (r.rgb && job.effects.rgb) {
+    const auto& w = *job.effects.rgb;
+    s << ",\n  \"rgb\": {\"channels\": [\"" << r.rgb->names[0] << "\", \"" << r.rgb->names[1] << "\", \""
+      << r.rgb->names[2] << "\"], \"weights\": [";
+    for (size_t j = 0; j < 3; ++j) {
+      std::vector<double> row(w.weights.begin() + j * w.bands, w.weights.begin() + (j + 1) * w.bands);
+      s << (j ? ", " : "") << json_text::DoubleArray(row);
+    }
+    s << "], \"fractions\": [";
+    for (size_t i = 0; i < r.rgb->fractions.size(); ++i) {
+      const auto& f = r.rgb->fractions[i];
+      if (i % 3 == 0)
+        s << (i ? "]}," : "") << "\n    {\"alpha_deg\": [" << JsonNumberOrNull(f.alpha_lo_deg) << ", "
+          << JsonNumberOrNull(f.alpha_hi_deg) << "], \"channels\": [";
+      s << (i % 3 ? ", " : "") << "{\"name\": \"" << r.rgb->names[i % 3] << "\", \"reflected\": " << JsonNumberOrNull(f.reflected)
+        << ", \"reflected_se\": " << JsonNumberOrNull(f.reflected_se) << ", \"transmitted\": " << JsonNumberOrNull(f.transmitted)
+        << ", \"transmitted_se\": " << JsonNumberOrNull(f.transmitted_se) << ", \"absorbed\": " << JsonNumberOrNull(f.absorbed)
+        << ", \"absorbed_se\": " << JsonNumberOrNull(f.absorbed_se) << "}";
+    }
+    s << (r.rgb->fractions.empty() ? "" : "]}") << "\n  ]}";
+  }
+  s << "\n}\n";
   return s.str();
 }
 

@@ -38,6 +38,8 @@ Status ThreadJob::Validate() const {
     }
   }
   if (forced_exits < 0 || forced_exits > 64) return InvalidArgument("forced_exits", "must be in [0, 64]");
+  if (!(tally_roulette >= 0 && tally_roulette < 1))
+    return InvalidArgument("tally_roulette", "must be in [0, 1) (0: off)");
   if (forced_exits > 0 && estimator != Estimator::kBeam)
     return InvalidArgument("forced_exits", "only the beam estimator supports forced exits");
   if (loop_subsamples < 1 || loop_subsamples > 16)
@@ -276,6 +278,38 @@ ThreadResult::Rgb RgbChannels(const RgbBandWeights& w, SpectralMode mode, const 
       out.surface[c * 3 + j] = wsum * r.surface[c];  // the surface part is the same in every band
     }
   }
+  // Fractions per inclination bin, channel-weighted like the table.
+  auto combine = [&](double acc, double wk, double se) {
+    return acc + (mode == SpectralMode::kShared ? std::abs(wk) * se : wk * wk * se * se);
+  };
+  auto finish = [&](double e) { return mode == SpectralMode::kShared ? e : std::sqrt(e); };
+  for (size_t a = 0; a < static_cast<size_t>(r.alpha_bins) && !r.fractions.empty(); ++a) {
+    for (size_t j = 0; j < 3; ++j) {
+      FractionRow f;
+      const FractionRow& f0 = r.fractions[a * K];
+      f.alpha_lo_deg = f0.alpha_lo_deg;
+      f.alpha_hi_deg = f0.alpha_hi_deg;
+      f.photons = f0.photons;
+      for (size_t k = 0; k < K; ++k) {
+        const FractionRow& b = r.fractions[a * K + k];
+        const double wk = w(j, k);
+        f.reflected += wk * b.reflected;
+        f.reflected_specular += wk * b.reflected_specular;
+        f.transmitted += wk * b.transmitted;
+        f.absorbed += wk * b.absorbed;
+        f.absorbed_tallied += wk * b.absorbed_tallied;
+        f.reflected_se = combine(f.reflected_se, wk, b.reflected_se);
+        f.transmitted_se = combine(f.transmitted_se, wk, b.transmitted_se);
+        f.absorbed_se = combine(f.absorbed_se, wk, b.absorbed_se);
+        f.absorbed_tallied_se = combine(f.absorbed_tallied_se, wk, b.absorbed_tallied_se);
+      }
+      f.reflected_se = finish(f.reflected_se);
+      f.transmitted_se = finish(f.transmitted_se);
+      f.absorbed_se = finish(f.absorbed_se);
+      f.absorbed_tallied_se = finish(f.absorbed_tallied_se);
+      out.fractions.push_back(f);
+    }
+  }
   return out;
 }
 
@@ -358,7 +392,7 @@ StatusOr<ThreadResult> RunThreadJob(const ThreadJob& job) {
         if (parts.back().second.cancelled) break;
       }
     }
-    res.fractions.assign(job.estimator == Estimator::kBeam ? res.alpha_bins * K : 0, FractionRow{});
+    res.fractions.assign(res.alpha_bins * K, FractionRow{});  // both estimators
     const size_t n_cross2 = 4 * static_cast<size_t>(res.alpha_bins) * res.alpha_bins;
     if (job.estimator == Estimator::kBeam) {
       res.cross_section.assign(n_cross2 * K, 0.0);

@@ -102,6 +102,11 @@ struct ThreadJob {
   bool fold_symmetries = true;     // tally the cylinder's mirror images of every exit (4-fold)
   // kBeam: forced exits per collision (tracer.h; 0 = off, every photon tallies its one real exit).
   int forced_exits = 0;
+  // kBeam: Russian roulette on the table's exit records (docs/thread.md, "Tally roulette"): a
+  // record whose largest band weight w is below this survives with probability w / threshold and
+  // is then tallied with weight threshold (unbiased). 0 = off. R, T, A and the cross-section
+  // always use the full weights.
+  double tally_roulette = 0.01;
   std::function<void(const ThreadProgress&)> progress;  // between rounds, calling thread
   const std::atomic<bool>* cancel = nullptr;            // polled between rounds
 
@@ -142,6 +147,9 @@ struct ThreadResult {
   struct Rgb {
     std::array<std::string, 3> names;
     std::vector<double> volume, volume_se, surface;
+    // kBeam: R, T, A per inclination bin and channel, [alpha_bin * 3 + channel] (the band
+    // fractions weighted alike; errors as volume_se). wavelength_nm is 0.
+    std::vector<FractionRow> fractions;
   };
   std::optional<Rgb> rgb;
   int alpha_bins = 0;

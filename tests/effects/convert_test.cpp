@@ -6,6 +6,10 @@
 
 #include <gtest/gtest.h>
 
+#include <google/protobuf/struct.pb.h>
+#include <google/protobuf/util/json_util.h>
+
+#include "core/io/thread_summary.h"
 #include "core/medium/medium.h"
 #include "proto/convert/thread_convert.h"
 
@@ -65,6 +69,18 @@ TEST(EffectsConvert, RgbJobComputesOnlyTheBandsUnderItsCurves) {
   ASSERT_TRUE(r->rgb.has_value());
   EXPECT_EQ(r->rgb->volume.size(), r->surface.size() * 3);
   EXPECT_EQ(r->rgb->names[0], "r");
+  // summary.json carries the channels' weights and R / T / A per channel, and stays valid JSON.
+  ASSERT_EQ(r->rgb->fractions.size(), static_cast<size_t>(r->alpha_bins) * 3);
+  const std::string json = ThreadSummaryJson(c->job, *r, {}, {});
+  google::protobuf::Struct parsed;
+  ASSERT_TRUE(google::protobuf::util::JsonStringToMessage(json, &parsed).ok()) << json;
+  const auto& rgb_block = parsed.fields().at("rgb").struct_value();
+  EXPECT_EQ(rgb_block.fields().at("weights").list_value().values_size(), 3);
+  EXPECT_EQ(rgb_block.fields().at("fractions").list_value().values_size(), r->alpha_bins);
+  // Channel R of a white-normalised curve is the weighted mean of the bands' R.
+  double want = 0;
+  for (size_t k = 0; k < r->bands(); ++k) want += (*c->job.effects.rgb)(0, k) * r->fractions[k].reflected;
+  EXPECT_NEAR(r->rgb->fractions[0].reflected, want, 1e-12);
 }
 
 TEST(EffectsConvert, StandardSrgbNeedsTheWholeVisibleGrid) {
