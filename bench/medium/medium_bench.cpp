@@ -121,6 +121,36 @@ void BM_BuildLogNormalMedium33(benchmark::State& state) {
 }
 BENCHMARK(BM_BuildLogNormalMedium33)->Unit(benchmark::kMillisecond)->Iterations(1);
 
+// Large absorbing log-normal particles (issue 7, slow media conversion): r_med = 3 um,
+// sigma_g = 1.7, n = 1.6 + 0.05 i in the default host (x_med ~ 53 at 550 nm, the distribution
+// reaching x ~ 2000), one band. The cost is the size-averaged phase function: ~1600 sizes, each
+// evaluated at the table's angles.
+void BM_BuildLogNormalAbsorbingLarge(benchmark::State& state) {
+  MediumDescription m;
+  ParticlePopulation p;
+  p.n = Spectrum(1.6);
+  p.k = Spectrum(0.05);
+  p.size.kind = ParticleSize::Kind::kLogNormal;
+  p.size.median_radius_um = 3;
+  p.size.sigma_g = 1.7;
+  p.concentration = {Concentration::Kind::kVolumeFraction, 0.01};
+  m.particles.push_back(p);
+  const SpectralGrid grid = *SpectralGrid::FromWavelengths({550});
+  long long calls = 0, angles = 0;
+  for (auto _ : state) {
+    auto o = ComputeMediumOptics(m, grid);
+    if (!o.ok()) {
+      state.SkipWithError(o.status().ToString().c_str());
+      break;
+    }
+    calls = o->stats.mie_calls;
+    angles = o->stats.mie_angles;
+    benchmark::DoNotOptimize(o);
+  }
+  state.counters["mie_calls"] = static_cast<double>(calls);
+  state.counters["mie_angles"] = static_cast<double>(angles);
+}
+BENCHMARK(BM_BuildLogNormalAbsorbingLarge)->Unit(benchmark::kMillisecond)->Iterations(1);
 }  // namespace
 }  // namespace weft
 

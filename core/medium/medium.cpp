@@ -139,7 +139,7 @@ StatusOr<SizeQuadrature> SolveSizes(const ParticlePopulation& p, std::complex<do
       const double w = v[i].w * v[i].c_sca;
       if (w == 0) continue;
       c += w;
-      for (size_t j = 0; j < probes.size(); ++j) (*out)[j] += w * v[i].coef->Phase(probes[j]);
+      v[i].coef->AddPhase(probes.data(), probes.size(), w, out->data());
     }
     if (c > 0) {
       for (double& x : *out) x /= c;
@@ -337,22 +337,22 @@ static StatusOr<BandOptics> ComputeBand(const MediumDescription& medium, const S
 
       // The size-averaged Mie phase function, weighted by each node's C_sca, on the nodes of the
       // level where it converged.
-      std::vector<const NodeOptics*> scat;
+      std::vector<const mie::MieCoefficients*> scat;
+      std::vector<double> scat_weights;
       double c_sca_phase = 0;
       for (size_t j = 0; j < nodes->size(); j += quad->phase_stride) {
         const NodeOptics& n = (*nodes)[j];
         if (n.w * n.c_sca > 1e-9 * c_sca) {
-          scat.push_back(&n);
+          scat.push_back(n.coef.get());
+          scat_weights.push_back(n.w * n.c_sca);
           c_sca_phase += n.w * n.c_sca;
         }
       }
+      for (double& w : scat_weights) w /= c_sca_phase;
       auto source = [&](const std::vector<double>& mus, std::vector<double>* values) -> Status {
         values->assign(mus.size(), 0.0);
-        for (const NodeOptics* n : scat) {
-          counter.CountAngles(static_cast<long long>(mus.size()));
-          const double w = n->w * n->c_sca / c_sca_phase;
-          for (size_t j = 0; j < mus.size(); ++j) (*values)[j] += w * n->coef->Phase(mus[j]);
-        }
+        counter.CountAngles(static_cast<long long>(scat.size() * mus.size()));
+        mie::AddPhaseMixture(scat, scat_weights, mus.data(), mus.size(), values->data());
         return Status::Ok();
       };
       TabulationOptions topt = options.tabulation;

@@ -1,4 +1,4 @@
-weft_library(mie SOURCES mie.cpp lognormal.cpp DEPS weft_base)
+weft_library(mie SOURCES mie.cpp mie_angular.cpp lognormal.cpp DEPS weft_base)
 # Complex * and / inline with Smith's range reduction instead of the C99 Annex G library calls
 # (__muldc3/__divdc3) that exist to rescue inf/NaN operands: every operand here is finite, and
 # the series does several complex divisions per term (about 2x the speed at x <= 20, the

@@ -48,7 +48,7 @@ Status AddNode(std::complex<double> m, double k_host, double r, double weight,
   s->cabs += q.qabs * area;
   s->cback += q.qback * area;
   s->csca_g += q.qsca * q.g * area;
-  for (size_t i = 0; i < mus.size(); ++i) s->csca_p[i] += q.qsca * area * c->Phase(mus[i]);
+  c->AddPhase(mus.data(), mus.size(), q.qsca * area, s->csca_p.data());
   return Status::Ok();
 }
 

@@ -128,13 +128,172 @@ void RemainderPair(Complex z, double x, int lo_x, int hi, std::vector<Complex>* 
   }
 }
 
-// The series for a given m (m != 1), filling coefficients and efficiencies.
-MieCoefficients Series(Complex m, double x) {
-  MieCoefficients out;
-  out.x = x;
-  const int n_w = WiscombeTerms(x);
-  const int n_max = n_w + kExtraTerms + 2 * static_cast<int>(std::ceil(std::cbrt(x)));
+// Wiscombe's term count, given c = cbrt(x).
+int WiscombeTermsFromCbrt(double x, double c) {
+  // Wiscombe (1980), Appl. Opt. 19, 1505, eq. (R.1) of the NCAR note: N = x + c x^(1/3) + d.
+  double n;
+  if (x <= 8) {
+    n = x + 4.0 * c + 1.0;
+  } else if (x < 4200) {
+    n = x + 4.05 * c + 2.0;
+  } else {
+    n = x + 4.0 * c + 2.0;
+  }
+  return std::max(1, static_cast<int>(std::ceil(n)));
+}
 
+// Running sums of the series, fed the terms of order n = 1, 2, ... in turn.
+struct SeriesSums {
+  double sca = 0, abs = 0, l1 = 0, g = 0;
+  Complex back = 0;
+  Complex a_prev = 0, b_prev = 0;
+  double sign = -1;      // (-1)^n
+  double inv_next = 1;  // 1/n for the next order
+
+  // Adds a_n, b_n; `ab` = (Re a_n - |a_n|^2) + (Re b_n - |b_n|^2), the absorption term.
+  // Returns true when the series may stop after this term (n >= Wiscombe's count and the term's
+  // share of sum (2n+1)(|a_n| + |b_n|) below kTermTolerance).
+  [[gnu::always_inline]] bool Add(int n, Complex an, Complex bn, double ab, int n_w) {
+    const double w = 2.0 * n + 1.0;
+    sca += w * (std::norm(an) + std::norm(bn));
+    abs += w * ab;
+    // Asymmetry sum (BH eq. 4.83), with the cross term of orders n-1 and n added at order n:
+    // (n-1)(n+1)/n = n - 1/n and (2n+1)/(n(n+1)) = 1/n + 1/(n+1), one division per order.
+    const double inv_n = inv_next;  // 1/n, from the previous order
+    inv_next = 1.0 / (n + 1.0);
+    if (n > 1) {
+      g += (n - inv_n) * (a_prev.real() * an.real() + a_prev.imag() * an.imag() + b_prev.real() * bn.real() +
+                          b_prev.imag() * bn.imag());
+    }
+    g += (inv_n + inv_next) * (an.real() * bn.real() + an.imag() * bn.imag());
+    back += (sign * w) * (an - bn);
+    sign = -sign;
+    a_prev = an;
+    b_prev = bn;
+    const double t = w * (std::fabs(an.real()) + std::fabs(an.imag()) + std::fabs(bn.real()) + std::fabs(bn.imag()));
+    l1 += t;
+    return n >= n_w && t <= kTermTolerance * l1;
+  }
+
+  MieResult Finish(double x, int terms) const {
+    const double inv_x2 = 1.0 / (x * x);
+    MieResult r;
+    r.terms = terms;
+    r.qsca = 2.0 * inv_x2 * sca;
+    r.qabs = 2.0 * inv_x2 * abs + 0.0;  // + 0.0 turns -0 into +0
+    if (r.qabs < 0) r.qabs = 0;          // round-off only: each term is >= 0 for k >= 0
+    r.qext = r.qsca + r.qabs;
+    r.qback = std::norm(back) * inv_x2;
+    r.g = r.qsca > 0 ? 4.0 * inv_x2 * g / r.qsca : 0.0;
+    return r;
+  }
+};
+
+// a_n = P_a / (P_a + i Q_a) and b_n likewise, with P = u psi_n - psi_{n-1} (passed in, possibly
+// in its rearranged form) and Q = u eta_n - eta_{n-1}; adds them to `sums` (and to `out` if not
+// null). Returns true when the series may stop. Forced inline: it is the body of both loops.
+[[gnu::always_inline]] inline bool AddTerm(int n, Complex ua, Complex ub, Complex pa, Complex pb, double eta, double eta_prev,
+                    int n_w, SeriesSums* sums, MieCoefficients* out) {
+  const Complex qa = ua * eta - eta_prev, qb = ub * eta - eta_prev;
+  const Complex den_a(pa.real() - qa.imag(), pa.imag() + qa.real());
+  const Complex den_b(pb.real() - qb.imag(), pb.imag() + qb.real());
+  // 1/|den|^2 serves both a_n = P conj(den) / |den|^2 and the absorption term. |den| grows
+  // like eta_n n/x at small x; the loop ends long before |den|^2 could overflow, but if it
+  // ever did, fall back to the scaled complex division (and a zero absorption term).
+  const double na = std::norm(den_a), nb = std::norm(den_b);
+  Complex an, bn;
+  double ab;
+  if (na < 1e150 && nb < 1e150) [[likely]] {
+    // One division for both: 1/na = nb / (na nb).
+    const double inv = 1.0 / (na * nb);
+    const double ia = nb * inv, ib = na * inv;
+    an = pa * std::conj(den_a) * ia;
+    bn = pb * std::conj(den_b) * ib;
+    // Re a_n - |a_n|^2 = Im(P conj Q) / |P + iQ|^2 with den = P + iQ, and the Wronskian
+    // psi_{n-1} eta_n - psi_n eta_{n-1} = -1 turns Im(P conj Q) into -Im(ua): exact 0 for k = 0.
+    ab = -ua.imag() * ia - ub.imag() * ib;
+  } else {
+    const bool finite = na < 1e300 && nb < 1e300;
+    const double ia = finite ? 1.0 / na : 0.0, ib = finite ? 1.0 / nb : 0.0;
+    an = finite ? pa * std::conj(den_a) * ia : pa / den_a;
+    bn = finite ? pb * std::conj(den_b) * ib : pb / den_b;
+    ab = -ua.imag() * ia - ub.imag() * ib;
+  }
+  if (out != nullptr) {
+    out->a.push_back(an);
+    out->b.push_back(bn);
+  }
+  return sums->Add(n, an, bn, ab, n_w);
+}
+
+// cot z for Im z >= 0: (sin a cos a - i sinh b cosh b) / (sin^2 a + sinh^2 b), z = a + i b, which
+// has no cancellation; for b > 20 it is -i to within e^{-2b} < 5e-18.
+Complex Cot(Complex z) {
+  const double a = z.real(), b = z.imag();
+  if (b > 20) return Complex(0.0, -1.0);
+  double s, c;
+  ::sincos(a, &s, &c);
+  // sinh b and cosh b from one expm1 (no cancellation for small b): e = e^b - 1.
+  const double e = std::expm1(b);
+  const double sh = 0.5 * e * (e + 2.0) / (e + 1.0), ch = sh + 1.0 / (e + 1.0);
+  const double inv = 1.0 / (s * s + sh * sh);
+  return Complex(s * c * inv, -sh * ch * inv);
+}
+
+// Wiscombe's (1979, NCAR TN-140, rev. 1996, BIGA; 1980, Appl. Opt. 19, 1505, eqs. 6-8)
+// criterion for the upward recurrence of D_n(mx) when amplitudes are wanted,
+// Im(m) x < 3.9 - 10.8 Re(m) + 13.78 Re(m)^2 for 1 <= Re(m) <= 10, Im(m) <= 10, tightened here for
+// double precision, plus the conditions of the textbook numerators (docs/mie.md, "Recurrence for
+// D_n"): x >= kUpwardMinX (no small-x cancellation) and |m - 1| >= kUpwardMinDeltaM.
+constexpr double kUpwardMinX = 1.0;
+constexpr double kUpwardMinDeltaM = 0.1;
+constexpr double kUpwardWiscombeFraction = 0.4;
+bool UseUpward(Complex m, double x) {
+  const double n = m.real(), k = m.imag();
+  if (!(n >= 1.0 && n <= 10.0 && k <= 10.0)) return false;
+  if (x < kUpwardMinX || std::norm(m - 1.0) < kUpwardMinDeltaM * kUpwardMinDeltaM) return false;
+  return k * x < kUpwardWiscombeFraction * (3.9 + n * (-10.8 + 13.78 * n));
+}
+
+// The series with every recurrence upward, in one pass (Wiscombe's regime, see UseUpward):
+// D_n(mx) = 1 / (n/(mx) - D_{n-1}(mx)) - n/(mx) from D_0 = cot(mx) (BH eq. 4.89 read upwards),
+// psi_n and eta_n upward, and the textbook numerators.
+MieResult UpwardSeries(Complex m, double x, int n_w, int n_max, MieCoefficients* out) {
+  const double inv_x = 1.0 / x;
+  const Complex z = m * x;
+  const Complex inv_z = Reciprocal(z);
+  const Complex inv_m = Reciprocal(m);
+  Complex d = Cot(z);  // D_0(mx)
+  const double sx = std::sin(x), cx = std::cos(x);
+  double psi_prev = sx, psi = sx * inv_x - cx;      // psi_0, psi_1
+  double eta_prev = -cx, eta = -cx * inv_x - sx;    // eta_0, eta_1
+  SeriesSums sums;
+  int terms = n_max;
+  for (int n = 1; n <= n_max; ++n) {
+    const Complex nz = static_cast<double>(n) * inv_z;
+    Complex t = nz - d;
+    if (t == Complex(0.0)) t = Complex(1e-300);  // an exact pole: keep the recurrence finite
+    d = Reciprocal(t) - nz;                        // D_n(mx)
+    const double n_over_x = n * inv_x;
+    const Complex ua = d * inv_m + n_over_x;
+    const Complex ub = d * m + n_over_x;
+    const Complex pa = ua * psi - psi_prev, pb = ub * psi - psi_prev;
+    if (AddTerm(n, ua, ub, pa, pb, eta, eta_prev, n_w, &sums, out)) {
+      terms = n;
+      break;
+    }
+    const double f = (2.0 * n + 1.0) * inv_x;
+    const double psi_next = f * psi - psi_prev, eta_next = f * eta - eta_prev;
+    psi_prev = psi;
+    eta_prev = eta;
+    psi = psi_next;
+    eta = eta_next;
+  }
+  return sums.Finish(x, terms);
+}
+
+// The series with D_n(mx) downward (every m and x), see RemainderPair and docs/mie.md.
+MieResult DownwardSeries(Complex m, double x, int n_w, int n_max, MieCoefficients* out) {
   // R_n(mx) and R_n(x), n = 0..n_max (R_n(x) only where n > x).
   const Complex z = m * x;
   // Scratch reused between calls on the same thread (no allocation per evaluation).
@@ -158,13 +317,10 @@ MieCoefficients Series(Complex m, double x) {
     psi = psi_prev / (rx[1] + 3.0 / x);
   }
 
-  out.a.resize(n_max);
-  out.b.resize(n_max);
   int terms = n_max;
   const Complex inv_z = 1.0 / z;
   const double inv_x = 1.0 / x;
-  double sum_sca = 0, sum_abs = 0, sum_l1 = 0, sum_g = 0;
-  Complex back = 0;
+  SeriesSums sums;
   for (int n = 1; n <= n_max; ++n) {
     if (n > 1) {
       // Advance psi, eta from order n-1 to n.
@@ -194,57 +350,43 @@ MieCoefficients Series(Complex m, double x) {
       pa = psi * ((n + 1.0) * one_minus_m2 * inv_m * inv_m / x + rm[n] * inv_m - rx[n]);
       pb = psi * (m * rm[n] - rx[n]);
     }
-    // den = P + i Q with Q = u eta_n - eta_{n-1}.
-    const Complex qa = ua * eta - eta_prev, qb = ub * eta - eta_prev;
-    const Complex den_a(pa.real() - qa.imag(), pa.imag() + qa.real());
-    const Complex den_b(pb.real() - qb.imag(), pb.imag() + qb.real());
-    // 1/|den|^2 serves both a_n = P conj(den) / |den|^2 and the absorption term. |den| grows
-    // like eta_n n/x at small x; the loop ends long before |den|^2 could overflow, but if it
-    // ever did, fall back to the scaled complex division (and a zero absorption term).
-    const double na = std::norm(den_a), nb = std::norm(den_b);
-    const bool finite = na < 1e300 && nb < 1e300;
-    const double ia = finite ? 1.0 / na : 0.0, ib = finite ? 1.0 / nb : 0.0;
-    const Complex an = finite ? pa * std::conj(den_a) * ia : pa / den_a;
-    const Complex bn = finite ? pb * std::conj(den_b) * ib : pb / den_b;
-    out.a[n - 1] = an;
-    out.b[n - 1] = bn;
-
-    const double w = 2.0 * n + 1.0;
-    const double sca = std::norm(an) + std::norm(bn);
-    // Re a_n - |a_n|^2 = Im(P conj Q) / |P + iQ|^2 with den = P + iQ, and the Wronskian
-    // psi_{n-1} eta_n - psi_n eta_{n-1} = -1 turns Im(P conj Q) into -Im(ua): exact 0 for k = 0.
-    const double ab = -ua.imag() * ia - ub.imag() * ib;
-    sum_sca += w * sca;
-    sum_abs += w * ab;
-    // Asymmetry sum (BH eq. 4.83), with the cross term of orders n-1 and n added at order n.
-    if (n > 1) {
-      const Complex ap = out.a[n - 2], bp = out.b[n - 2];
-      sum_g += (n - 1.0) * (n + 1.0) / n *
-               (ap.real() * an.real() + ap.imag() * an.imag() + bp.real() * bn.real() + bp.imag() * bn.imag());
-    }
-    sum_g += w / (n * (n + 1.0)) * (an.real() * bn.real() + an.imag() * bn.imag());
-    back += (n % 2 == 0 ? w : -w) * (an - bn);
-    const double t = w * (std::fabs(an.real()) + std::fabs(an.imag()) + std::fabs(bn.real()) + std::fabs(bn.imag()));
-    sum_l1 += t;
-    if (n >= n_w && t <= kTermTolerance * sum_l1) {
+    if (AddTerm(n, ua, ub, pa, pb, eta, eta_prev, n_w, &sums, out)) {
       terms = n;
       break;
     }
   }
-  out.a.resize(terms);
-  out.b.resize(terms);
-  const double inv_x2 = 1.0 / (x * x);
-  MieResult& r = out.result;
-  r.terms = terms;
-  r.qsca = 2.0 * inv_x2 * sum_sca;
-  r.qabs = 2.0 * inv_x2 * sum_abs + 0.0;  // + 0.0 turns -0 into +0
-  if (r.qabs < 0) r.qabs = 0;              // round-off only: each term is >= 0 for k >= 0
-  r.qext = r.qsca + r.qabs;
-  r.qback = std::norm(back) * inv_x2;
-  r.g = r.qsca > 0 ? 4.0 * inv_x2 * sum_g / r.qsca : 0.0;
+  return sums.Finish(x, terms);
+}
+
+// The series for a given m (m != 1): the efficiencies, and the coefficients if `out` is not null.
+MieResult Series(Complex m, double x, MieCoefficients* out) {
+  const double cbrt_x = std::cbrt(x);
+  const int n_w = WiscombeTermsFromCbrt(x, cbrt_x);
+  const int n_max = n_w + kExtraTerms + 2 * static_cast<int>(std::ceil(cbrt_x));
+  if (out != nullptr) {
+    out->x = x;
+    out->a.clear();
+    out->b.clear();
+    out->a.reserve(n_max);
+    out->b.reserve(n_max);
+  }
+  const MieResult r = UseUpward(m, x) ? UpwardSeries(m, x, n_w, n_max, out) : DownwardSeries(m, x, n_w, n_max, out);
+  if (out != nullptr) out->result = r;
+  return r;
+}
+
+MieCoefficients Series(Complex m, double x) {
+  MieCoefficients out;
+  Series(m, x, &out);
   return out;
 }
 
+Status CheckFinite(const MieResult& r) {
+  for (double v : {r.qext, r.qsca, r.qabs, r.qback, r.g}) {
+    if (!std::isfinite(v)) return Internal("mie: non-finite result " + r.ToString());
+  }
+  return Status::Ok();
+}
 }  // namespace
 
 std::string MieResult::ToString() const {
@@ -252,19 +394,7 @@ std::string MieResult::ToString() const {
          ", qback=" + Num(qback) + ", g=" + Num(g) + ", terms=" + std::to_string(terms) + "}";
 }
 
-int WiscombeTerms(double x) {
-  // Wiscombe (1980), Appl. Opt. 19, 1505, eq. (R.1) of the NCAR note: N = x + c x^(1/3) + d.
-  const double c = std::cbrt(x);
-  double n;
-  if (x <= 8) {
-    n = x + 4.0 * c + 1.0;
-  } else if (x < 4200) {
-    n = x + 4.05 * c + 2.0;
-  } else {
-    n = x + 4.0 * c + 2.0;
-  }
-  return std::max(1, static_cast<int>(std::ceil(n)));
-}
+int WiscombeTerms(double x) { return WiscombeTermsFromCbrt(x, std::cbrt(x)); }
 
 Status ValidateMieInput(std::complex<double> m, double x) {
   if (!std::isfinite(x)) return InvalidArgument("x", "must be finite, got " + Num(x));
@@ -278,9 +408,10 @@ Status ValidateMieInput(std::complex<double> m, double x) {
   if (m.imag() < 0) {
     return InvalidArgument("m", "imaginary part k must be >= 0 (k > 0 absorbs), got " + Num(m.imag()));
   }
-  if (std::abs(m) < kMinAbsM) return InvalidArgument("m", "|m| must be >= 1e-3, got " + Num(std::abs(m)));
-  if (std::abs(m) * x > kMaxMx) {
-    return InvalidArgument("m", "|m| x must be <= 2e7, got " + Num(std::abs(m) * x));
+  const double abs_m = std::abs(m);
+  if (abs_m < kMinAbsM) return InvalidArgument("m", "|m| must be >= 1e-3, got " + Num(abs_m));
+  if (abs_m * x > kMaxMx) {
+    return InvalidArgument("m", "|m| x must be <= 2e7, got " + Num(abs_m * x));
   }
   return Status::Ok();
 }
@@ -309,51 +440,21 @@ StatusOr<MieCoefficients> ComputeCoefficients(std::complex<double> m, double x) 
     shape.result.g = g;
     c = std::move(shape);
   }
-  for (double v : {c.result.qext, c.result.qsca, c.result.qabs, c.result.qback, c.result.g}) {
-    if (!std::isfinite(v)) return Internal("mie: non-finite result " + c.result.ToString());
-  }
+  WEFT_RETURN_IF_ERROR(CheckFinite(c.result));
   return c;
 }
 
-Amplitudes MieCoefficients::AmplitudesAt(double mu) const {
-  // Angular functions pi_n, tau_n by upward recurrence (BH eq. 4.47), exact at mu = +-1.
-  Complex s1 = 0, s2 = 0;
-  double pi_prev = 0, pi = 1;
-  const int terms = static_cast<int>(a.size());
-  for (int n = 1; n <= terms; ++n) {
-    const double tau = n * mu * pi - (n + 1) * pi_prev;
-    const double f = (2.0 * n + 1.0) / (n * (n + 1.0));
-    s1 += f * (a[n - 1] * pi + b[n - 1] * tau);
-    s2 += f * (a[n - 1] * tau + b[n - 1] * pi);
-    const double pi_next = ((2.0 * n + 1.0) * mu * pi - (n + 1.0) * pi_prev) / n;
-    pi_prev = pi;
-    pi = pi_next;
-  }
-  return {amplitude_scale * s1, amplitude_scale * s2};
-}
-
-double MieCoefficients::Phase(double mu) const {
-  // The shape always comes from a, b (which for amplitude_scale == 0 hold the limit shape), so
-  // normalise with the Q_sca of those same coefficients.
-  Complex s1 = 0, s2 = 0;
-  double pi_prev = 0, pi = 1, sum = 0;
-  const int terms = static_cast<int>(a.size());
-  for (int n = 1; n <= terms; ++n) {
-    const double tau = n * mu * pi - (n + 1) * pi_prev;
-    const double f = (2.0 * n + 1.0) / (n * (n + 1.0));
-    s1 += f * (a[n - 1] * pi + b[n - 1] * tau);
-    s2 += f * (a[n - 1] * tau + b[n - 1] * pi);
-    sum += (2.0 * n + 1.0) * (std::norm(a[n - 1]) + std::norm(b[n - 1]));
-    const double pi_next = ((2.0 * n + 1.0) * mu * pi - (n + 1.0) * pi_prev) / n;
-    pi_prev = pi;
-    pi = pi_next;
-  }
-  // x^2 Q_sca = 2 sum; p = (|S1|^2 + |S2|^2) / (2 pi x^2 Q_sca).
-  if (!(sum > 0)) return 1.0 / kFourPi;
-  return (std::norm(s1) + std::norm(s2)) / (kFourPi * sum);
-}
-
 StatusOr<MieResult> Compute(std::complex<double> m, double x) {
+  WEFT_RETURN_IF_ERROR(ValidateMieInput(m, x));
+  if (m != Complex(1.0, 0.0)) {
+    // The common case without storing the coefficients (no allocation).
+    const MieResult r = Series(m, x, nullptr);
+    if (r.qsca > kTinyQsca) {
+      WEFT_RETURN_IF_ERROR(CheckFinite(r));
+      return r;
+    }
+  }
+  // m = 1, or Q_sca underflowing: g comes from the m -> 1 limit shape (ComputeCoefficients).
   auto c = ComputeCoefficients(m, x);
   if (!c.ok()) return c.status();
   return c->result;

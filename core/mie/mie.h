@@ -15,7 +15,10 @@
 //    = 4 |S1(pi)|^2 / x^2 (Bohren & Huffman 1983, eq. 4.82).
 //
 // Algorithms (details and reasons in docs/mie.md and mie.cpp): Wiscombe's (1980) term count,
-// extended until a term is below 1e-16 of the first-order sum; D_n(mx) by downward recurrence
+// extended until a term is below 1e-16 of the first-order sum. Where Wiscombe's stability
+// criterion holds (tightened for double precision: 1 <= Re m <= 10, Im m <= 10, x >= 1,
+// |m - 1| >= 0.1, Im(m) x < 0.4 (3.9 - 10.8 Re m + 13.78 Re m^2)) every recurrence runs upward in
+// one pass (D_n(mx) from cot(mx), psi_n, chi_n). Elsewhere D_n(mx) by downward recurrence
 // started with Lentz's (1976) continued fraction at the top order; psi_n(x) upward where n <= x and by the
 // stable ratio psi_n = psi_{n-1} / (D_n(x) + n/x) where n > x (no small-x cancellation); chi_n
 // upward; Q_abs from the Wronskian form Re a_n - |a_n|^2 = -Im(D_n(mx)/m) / |denominator|^2, so
@@ -81,8 +84,17 @@ struct MieCoefficients {
   Amplitudes AmplitudesAt(double mu) const;
   // p(mu) normalised over 4 pi sr (see above).
   double Phase(double mu) const;
+  // Adds weight * p(mus[i]) to values[i], i < count: the same p as Phase (to rounding), for a
+  // batch of angles at a fraction of the cost of calling Phase per angle (mie_angular.cpp).
+  void AddPhase(const double* mus, size_t count, double weight, double* values) const;
 };
 StatusOr<MieCoefficients> ComputeCoefficients(std::complex<double> m, double x);
+
+// values[i] += sum_k weights[k] parts[k]->Phase(mus[i]) for i < count (to rounding; the parts in
+// order), e.g. a size-averaged phase function. The angular functions pi_n, tau_n are computed
+// once per block of angles for all parts (mie_angular.cpp). Thread-safe.
+void AddPhaseMixture(const std::vector<const MieCoefficients*>& parts, const std::vector<double>& weights,
+                     const double* mus, size_t count, double* values);
 
 // Wiscombe's (1980) term count N_stop(x) (before the extension described above).
 int WiscombeTerms(double x);

@@ -422,6 +422,51 @@ TEST(MieInvariants, ComputeAngularMatchesCoefficients) {
   EXPECT_EQ(ang->result.qext, co.result.qext);
 }
 
+// AddPhase (the batched S+ / S- evaluation the media use) is the same function as Phase.
+// Tolerance: both sum the same ~N terms of size up to |S(0)|, so they may differ by ~N eps |S(0)|
+// in an amplitude, i.e. by 1e-15 N p(0) (with margin) in p where p itself is small; else 1e-13
+// relative. The count (77) is not a multiple of the block of angles, and the values are added to.
+TEST(MieInvariants, AddPhaseMatchesPhase) {
+  std::vector<double> mus = {-1, 1};
+  for (int i = 1; i < 76; ++i) mus.push_back(std::cos(kPi * i / 76.0));
+  for (Complex m : {Complex(1.55, 0), Complex(0.64, 0), Complex(1.33, 1e-3), Complex(10, 10), Complex(1.0, 0)}) {
+    for (double x : {1e-6, 0.5, 3.0, 20.0, 150.0, 2000.0}) {
+      SCOPED_TRACE("m=" + std::to_string(m.real()) + "+" + std::to_string(m.imag()) + "i x=" + std::to_string(x));
+      const MieCoefficients co = MustCoefficients(m, x);
+      std::vector<double> values(mus.size(), 1.0);
+      co.AddPhase(mus.data(), mus.size(), 2.5, values.data());
+      const double p0 = co.Phase(1.0);
+      for (size_t i = 0; i < mus.size(); ++i) {
+        const double p = co.Phase(mus[i]);
+        EXPECT_NEAR((values[i] - 1.0) / 2.5, p, 1e-13 * p + 1e-15 * co.result.terms * p0 + 1e-15) << "mu " << mus[i];
+      }
+    }
+  }
+}
+
+// A mixture of spheres of different sizes (different term counts share the angular functions)
+// is the weighted sum of their phase functions; same tolerance as above.
+TEST(MieInvariants, AddPhaseMixtureIsTheWeightedSum) {
+  std::vector<double> mus = {-1, 1};
+  for (int i = 1; i < 40; ++i) mus.push_back(std::cos(kPi * i / 40.0));
+  std::vector<MieCoefficients> spheres;
+  for (double x : {0.3, 7.0, 60.0}) spheres.push_back(MustCoefficients({1.33, 1e-3}, x));
+  spheres.push_back(MustCoefficients({1.0, 0.0}, 5.0));  // the m -> 1 limit shape
+  const std::vector<const MieCoefficients*> parts = {&spheres[0], &spheres[1], &spheres[2], &spheres[3]};
+  const std::vector<double> weights = {0.5, 0.25, 0.2, 0.05};
+  std::vector<double> values(mus.size(), 0.0);
+  AddPhaseMixture(parts, weights, mus.data(), mus.size(), values.data());
+  for (size_t i = 0; i < mus.size(); ++i) {
+    double want = 0, bound = 1e-15;
+    for (size_t k = 0; k < parts.size(); ++k) {
+      const double p = parts[k]->Phase(mus[i]);
+      want += weights[k] * p;
+      bound += weights[k] * (1e-13 * p + 1e-15 * parts[k]->result.terms * parts[k]->Phase(1.0));
+    }
+    EXPECT_NEAR(values[i], want, bound) << "mu " << mus[i];
+  }
+}
+
 // ---------------------------------------------------------------------------------------------
 // m -> 1: no particle at all gives exact zeros; the shape is continuous in m.
 TEST(MieNearOne, ExactlyOneIsNoScatterer) {
