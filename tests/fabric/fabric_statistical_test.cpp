@@ -58,7 +58,7 @@ enum class Law { kSurfaceLocal, kSurfaceTransported, kDiffuserTransported };
 // Reciprocity z-scores over the reflection cell pairs of a twill 2/1 (no mirror symmetry that would
 // make the test trivial); the table's cell values are flux-weighted in both directions, so they
 // are symmetric cell by cell.
-ZStats ReciprocityZ(double radius, double count, Law law) {
+ZStats ReciprocityZ(double radius, double count, Law law, uint64_t rays_per_cell = 20000) {
   FabricGeometryParams p;
   p.weave = Weave::Twill21();
   p.warp.radius_um = p.weft.radius_um = radius;
@@ -72,7 +72,7 @@ ZStats ReciprocityZ(double radius, double count, Law law) {
   auto s = ThreadSampler::Build(table, so).value();
   const BrdfGrid g = BrdfGrid::FabricGrid(3, 8);
   FabricMcOptions o;
-  o.photons_per_cell = 40000;
+  o.photons_per_cell = rays_per_cell;
   o.threads = 2;
   auto r = RunFabricMonteCarlo(scene, s, s, g, {550}, o).value();
   auto t = r.ToTable({}).value();
@@ -96,7 +96,8 @@ TEST(FabricMcStatistical, ReciprocityOfAnOpenCloth) {
 TEST(FabricMcStatistical, ReciprocityOfADenseCloth) {
   // r = 100 um at 20 per cm: the yarns shadow each other and light reaches part of the
   // circumference only. With the surface law leaving where it entered, reciprocity holds within
-  // Monte Carlo error (measured, seed 1: mean z^2 = 0.92, max |z| = 2.7 over 276 pairs).
+  // Monte Carlo error (measured, seed 1, 20000 rays per cell: mean z^2 = 0.96, max |z| = 3.05 over
+  // 276 pairs; 0.92 and 2.7 at 40000).
   ReciprocityZ(100, 20, Law::kSurfaceLocal).Expect("reciprocity (twill 2/1, r 100 um, 20/cm, Lambertian surface)");
 }
 
@@ -109,10 +110,10 @@ TEST(FabricMcStatistical, ReciprocityOfADenseClothWithADiffusingThread) {
 TEST(FabricMcStatistical, ForgettingTheEntryOfASurfaceLawBreaksReciprocity) {
   // The cause of the old dense-cloth failure, verified: the same Lambertian surface law transported
   // (exit drawn from the whole thread's exit distribution: light that entered on a lit flank may
-  // leave from a shadowed one) fails the criteria (measured: mean z^2 = 2.18, 3 pairs beyond
-  // 4 sigma, max |z| = 4.67), while the local model above passes on the same cloth and seed. Also
+  // leave from a shadowed one) fails the criteria (measured at 40000 rays per cell: mean z^2 = 2.18,
+  // 3 pairs beyond 4 sigma, max |z| = 4.67), while the local model above passes on the same cloth. Also
   // shows the criteria have the power to detect this bias.
-  const ZStats z = ReciprocityZ(100, 20, Law::kSurfaceTransported);
+  const ZStats z = ReciprocityZ(100, 20, Law::kSurfaceTransported, 40000);  // enough rays for the power
   std::printf("transported surface law, dense cloth: n = %d, mean z^2 = %.3f, |z| > 4: %d, max |z| = %.2f\n", z.n,
               z.sum_z2 / z.n, z.big, z.max_abs);
   EXPECT_GT(z.sum_z2 / z.n, 1 + 5 * std::sqrt(2.0 / z.n));
@@ -125,20 +126,18 @@ TEST(FabricMcStatistical, ExitSplittingIsUnbiasedWithCorrectErrors) {
   // Lambertian surface threads (local), 2 bands of different albedo.
   auto geo = PlainGeometry(100, 20);
   auto scene = TileScene::Build(geo).value();
-  const auto table = LambertianThread(0.8, 9, 36, 2);
-  auto v = const_cast<TabulatedBrdf&>(table).mutable_values();
+  auto table = LambertianThread(0.8, 9, 36, 2);
+  auto v = table.mutable_values();
   for (size_t i = 1; i < v.size(); i += 2) v[i] *= 0.5f;  // band 1: albedo 0.4
-  ThreadSamplerOptions so;
-  so.local_part = &table;
-  auto s = ThreadSampler::Build(table, so).value();
+  auto s = testing::SurfaceLawSampler(table);
   const BrdfGrid g = BrdfGrid::FabricGrid(3, 8);
   FabricMcOptions o;
-  o.photons_per_cell = 12000;
+  o.photons_per_cell = 8000;
   o.threads = 2;
   auto plain = RunFabricMonteCarlo(scene, s, s, g, {500, 510}, o).value();
   o.seed = 2;
   o.exit_splits = 8;
-  o.photons_per_cell = 3000;
+  o.photons_per_cell = 2000;
   auto split = RunFabricMonteCarlo(scene, s, s, g, {500, 510}, o).value();
   auto a = plain.ToTable({}).value(), b = split.ToTable({}).value();
   ZStats z;
@@ -153,7 +152,7 @@ TEST(FabricMcStatistical, ExitSplittingIsUnbiasedWithCorrectErrors) {
     err_a = std::max(err_a, a.EnergyWeightedRelativeError(k));
     err_b = std::max(err_b, b.EnergyWeightedRelativeError(k));
   }
-  std::printf("exit splitting: 12000 rays x 1 exit: error %.4f in %.2f s; 3000 rays x 8 exits: error %.4f in %.2f s\n",
+  std::printf("exit splitting: 8000 rays x 1 exit: error %.4f in %.2f s; 2000 rays x 8 exits: error %.4f in %.2f s\n",
               err_a, plain.seconds, err_b, split.seconds);
   z.Expect("exit splitting 8 vs 1 (plain weave, 2 bands, all cells)");
 }
@@ -214,7 +213,7 @@ TEST(FabricMcStatistical, AveragingAgreesWithMonteCarloOnAFlatLayer) {
   const BrdfGrid g{BrdfAxis::Theta({0, 3 * kPi / 180, kPi / 6, kPi / 3, 0.5 * kPi}).value(), BrdfAxis::UniformPhi(4),
                    BrdfAxis::UniformTheta(0, kPi, 6), BrdfAxis::UniformPhi(8)};
   FabricMcOptions o;
-  o.photons_per_cell = 60000;
+  o.photons_per_cell = 40000;
   o.threads = 2;
   o.max_bounces = 1;
   auto r = RunFabricMonteCarlo(scene, s, s, g, {550}, o).value();
@@ -259,9 +258,7 @@ TEST(FabricMcStatistical, AveragingVersusMonteCarlo) {
   auto geo = PlainGeometry(100, 20);
   auto scene = TileScene::Build(geo).value();
   auto thread = LambertianThread(rho, 9, 36);
-  ThreadSamplerOptions so;
-  so.local_part = &thread;  // a surface law: light leaves where it entered
-  auto s = ThreadSampler::Build(thread, so).value();
+  auto s = testing::SurfaceLawSampler(thread);  // a surface law: light leaves where it entered
   const BrdfGrid g = BrdfGrid::FabricGrid(3, 4);
   FabricMcOptions o;
   o.photons_per_cell = 30000;

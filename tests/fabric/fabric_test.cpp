@@ -234,9 +234,7 @@ TEST(FabricMc, WhiteThreadsConserveEnergyWithExitSplitting) {
   auto geo = PlainGeometry(100, 20);
   auto scene = TileScene::Build(geo).value();
   const auto table = LambertianThread(1.0, 9, 36);
-  ThreadSamplerOptions so;
-  so.local_part = &table;
-  auto white = ThreadSampler::Build(table, so).value();
+  auto white = testing::SurfaceLawSampler(table);
   const BrdfGrid g = BrdfGrid::FabricGrid(3, 4);
   FabricMcOptions o;
   o.photons_per_cell = 2000;

@@ -10,6 +10,7 @@
 #include "core/base/math.h"
 #include "core/brdf/tabulated_brdf.h"
 #include "core/fabric/fabric_bsdf.h"
+#include "core/fabric/thread_sampler.h"
 #include "core/scene/tile_scene.h"
 #include "core/weave/fabric.h"
 
@@ -62,6 +63,12 @@ inline TabulatedBrdf UniformDiffuserThread(double rho, int n_theta_hemi = 9, int
   return MakeThreadTable(n_theta_hemi, n_phi, {550}, [rho](const Vec3& wi, const Vec3&, size_t) {
     return rho * std::sqrt(std::max(0.0, 1 - wi.x * wi.x)) * kInvPi * kInvPi;
   });
+}
+
+// A sampler for a surface law: the whole table is its local part (light leaves where it entered).
+inline ThreadSampler SurfaceLawSampler(const TabulatedBrdf& table, ThreadSamplerOptions options = {}) {
+  options.local_part = &table;
+  return ThreadSampler::Build(table, options).value();
 }
 
 inline FabricGeometry PlainGeometry(double radius = 100, double count = 20) {
