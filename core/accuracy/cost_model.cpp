@@ -26,7 +26,8 @@ std::string PowerFit::ToString() const {
 }
 std::string CostModel::ToString() const {
   return Fmt("CostModel{C=%.6g, setup_s=%.4g, seconds_per_photon=%.4g, threads=%.0f}", error_constant, setup_s,
-             seconds_per_photon, threads);
+             seconds_per_photon, threads) +
+         Fmt(" slope %.3f", fitted_exponent);
 }
 std::string Prediction::ToString() const {
   return Fmt("Prediction{target=%.4g, photons=%.4g, seconds=%.4g, workers=%.0f}", target_error, photons, seconds,
@@ -87,9 +88,17 @@ StatusOr<double> FitInverseSqrt(const std::vector<double>& xs, const std::vector
   return num / den;
 }
 
+bool CostModel::PreAsymptotic() const { return fitted_exponent < 0 ? fitted_exponent > kPreAsymptoticSlope : false; }
+
 double CostModel::PhotonsFor(double target_error) const {
   if (!(target_error > 0)) return 0;
   return std::max(1.0, (error_constant / target_error) * (error_constant / target_error));
+}
+
+double CostModel::PhotonsUpperFor(double target_error) const {
+  if (!PreAsymptotic() || !(fitted_constant > 0) || !(target_error > 0)) return PhotonsFor(target_error);
+  const double n = std::pow(fitted_constant / target_error, -1.0 / fitted_exponent);
+  return std::max(PhotonsFor(target_error), std::min(n, 1e30));
 }
 
 double CostModel::ErrorAt(double photons) const {
@@ -100,10 +109,11 @@ double CostModel::SecondsFor(double photons, int workers, double photons_per_tas
   const double w = std::max(1, workers);
   const double per_worker_photon = seconds_per_photon * std::max(1, threads);  // one thread's cost
   if (photons_per_task > 0) {
+    // Every task is a run of its own (set-up included); a round of `workers` tasks side by side
+    // costs one task, and a job smaller than a task costs its photons.
     const double tasks = std::ceil(photons / photons_per_task);
     const double rounds = std::ceil(tasks / w);
-    // The last round may hold fewer photons than a task; a round costs its largest task.
-    return setup_s + per_worker_photon * std::min(photons, rounds * photons_per_task);
+    return rounds * setup_s + per_worker_photon * std::min(photons, rounds * photons_per_task);
   }
   return setup_s + per_worker_photon * photons / w;
 }
@@ -141,6 +151,10 @@ StatusOr<CostModel> FitCostModel(const std::vector<RunSample>& samples, int thre
   auto c = FitInverseSqrt(ex, ey);
   if (!c.ok()) return InvalidArgument("pilot", c.status().message());
   m.error_constant = *c;
+  if (auto p = FitPowerLaw(ex, ey); p.ok()) {
+    m.fitted_exponent = p->exponent;
+    m.fitted_constant = p->constant;
+  }
   return m;
 }
 
@@ -150,6 +164,8 @@ Prediction Predict(const CostModel& model, double target_error, int workers, dou
   p.workers = std::max(1, workers);
   p.photons = model.PhotonsFor(target_error);
   p.seconds = model.SecondsFor(p.photons, p.workers, photons_per_task);
+  p.photons_upper = model.PhotonsUpperFor(target_error);
+  p.seconds_upper = model.SecondsFor(p.photons_upper, p.workers, photons_per_task);
   return p;
 }
 

@@ -48,11 +48,23 @@ StatusOr<PowerFit> FitPowerLaw(const std::vector<double>& xs, const std::vector<
 // with x, y > 0; none: InvalidArgument("samples").
 StatusOr<double> FitInverseSqrt(const std::vector<double>& xs, const std::vector<double>& ys);
 
+inline constexpr double kPreAsymptoticSlope = -0.4;
+
 struct CostModel {
   double error_constant = 0;      // C, error = C / sqrt(photons)
   double setup_s = 0;             // a, seconds of the run before its first photon
   double seconds_per_photon = 0;  // b, on `threads` threads
   int threads = 1;                // threads the time model was measured on
+  // Diagnostic: log-log slope of the error over the fitted samples (-0.5 once the error estimate
+  // follows 1/sqrt(N); 0: unknown). Shallower than kPreAsymptoticSlope: the estimate is not yet in
+  // that regime (few photons per cell; docs/accuracy.md) and PhotonsFor is a lower bound.
+  double fitted_exponent = 0;
+  double fitted_constant = 0;  // error = fitted_constant N^fitted_exponent over the same samples
+  bool PreAsymptotic() const;
+  // Photons for a target along the fitted slope when PreAsymptotic() (the error keeps falling as
+  // slowly as in the pilot: an upper estimate, since the slope steepens towards -0.5); else
+  // PhotonsFor(target).
+  double PhotonsUpperFor(double target_error) const;
 
   // Photons for a target error: (C / target)^2, at least 1.
   double PhotonsFor(double target_error) const;
@@ -60,14 +72,16 @@ struct CostModel {
   // Wall seconds of `photons` on `workers` workers: a + b threads N / workers, i.e. assuming the
   // per-photon cost scales linearly with the workers (the engine has no locks in the walk; 1.98x
   // measured from 1 to 2 threads on an idle machine, bench/README.md). photons_per_task > 0 models
-  // the service's tasks (each on one worker): ceil(ceil(N / task) / workers) rounds of one task.
+  // the service's tasks (each a run of its own on one worker): ceil(ceil(N / task) / workers)
+  // rounds, each costing a + b threads task.
   double SecondsFor(double photons, int workers, double photons_per_task = 0) const;
   std::string ToString() const;
 };
 
 // Fits a CostModel to the samples of one run on `threads` threads: C by FitInverseSqrt over the
 // samples with an error (the later half of them, where the estimate has settled), a and b by
-// FitLine over all samples (a clamped to >= 0). Needs >= 2 samples with distinct photon counts and
+// FitLine over all samples (a clamped to >= 0); fitted_exponent by FitPowerLaw over the same
+// later half. Needs >= 2 samples with distinct photon counts and
 // >= 1 with an error > 0; else InvalidArgument("pilot", why).
 StatusOr<CostModel> FitCostModel(const std::vector<RunSample>& samples, int threads);
 
@@ -76,6 +90,7 @@ struct Prediction {
   double target_error = 0;
   double photons = 0;
   double seconds = 0;
+  double photons_upper = 0, seconds_upper = 0;  // PhotonsUpperFor (= photons, seconds in the 1/sqrt(N) regime)
   int workers = 1;
   std::string ToString() const;
 };

@@ -99,6 +99,20 @@ TEST(FitCostModel, RecoversKnownConstants) {
   EXPECT_NEAR(m->seconds_per_photon, 2e-5, 2e-5 * 0.01);
   EXPECT_NEAR(m->setup_s, 0.4, 0.4 * 0.05);
   EXPECT_NEAR(m->ErrorAt(1e6), 3.0e-3, 3.0e-5);
+  EXPECT_NEAR(m->fitted_exponent, -0.5, 0.05);
+  EXPECT_FALSE(m->PreAsymptotic());
+  // An error that falls as N^-0.25 is flagged.
+  std::vector<RunSample> slow = s;
+  for (RunSample& x : slow) x.error = 3.0 * std::pow(x.photons, -0.25);
+  auto ms = FitCostModel(slow, 2);
+  ASSERT_TRUE(ms.ok());
+  EXPECT_NEAR(ms->fitted_exponent, -0.25, 1e-9);
+  EXPECT_TRUE(ms->PreAsymptotic());
+  // Along the fitted slope: 3 N^-0.25 = 0.05 at N = (3 / 0.05)^4; the 1/sqrt(N) model's C comes
+  // from the later samples and asks for fewer.
+  EXPECT_NEAR(ms->PhotonsUpperFor(0.05) / std::pow(3.0 / 0.05, 4), 1.0, 1e-6);
+  EXPECT_LT(ms->PhotonsFor(0.05), ms->PhotonsUpperFor(0.05));
+  EXPECT_EQ(m->PhotonsUpperFor(0.05), m->PhotonsFor(0.05));  // in the 1/sqrt(N) regime: the same
 }
 
 TEST(FitCostModel, ExplainsWhatIsMissing) {
@@ -123,8 +137,8 @@ TEST(CostModel, PhotonsAndSecondsForATarget) {
   EXPECT_NEAR(m.SecondsFor(10000, 2), 1.0 + 1.0, 1e-9);  // same threads as measured
   EXPECT_NEAR(m.SecondsFor(10000, 4), 1.0 + 0.5, 1e-9);  // linear scaling with the workers
   EXPECT_NEAR(m.SecondsFor(10000, 1), 1.0 + 2.0, 1e-9);
-  // Service tasks of 3000 photons on 2 workers: 4 tasks -> 2 rounds of one task each.
-  EXPECT_NEAR(m.SecondsFor(10000, 2, 3000), 1.0 + 2e-4 * 6000, 1e-9);
+  // Service tasks of 3000 photons on 2 workers: 4 tasks -> 2 rounds of one task (a run) each.
+  EXPECT_NEAR(m.SecondsFor(10000, 2, 3000), 2 * (1.0 + 2e-4 * 3000), 1e-9);
   // Fewer photons than a task: one partial task.
   EXPECT_NEAR(m.SecondsFor(1000, 2, 3000), 1.0 + 2e-4 * 1000, 1e-9);
   const Prediction p = Predict(m, 0.01, 4);
