@@ -1,2 +1,5 @@
 weft_bench(thread_bench SOURCES thread_bench.cpp LIBS weft_thread weft_spec)
 target_compile_definitions(thread_bench PRIVATE WEFT_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+add_executable(cotton_breakdown cotton_breakdown.cpp)
+target_link_libraries(cotton_breakdown PRIVATE weft_thread weft_spec)
+target_compile_definitions(cotton_breakdown PRIVATE WEFT_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

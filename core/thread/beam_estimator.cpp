@@ -105,6 +105,7 @@ StatusOr<VolumeRun> RunBeam(const ThreadJob& job, const ThreadModel& model,
   const size_t n_alpha = g.theta_out.bins();
   const double R = model.radius_um, n_h = model.n_host;
   const bool fold = job.fold_symmetries;
+  const double roulette = job.tally_roulette;
   const size_t n_cross = 2 * n_alpha;
   auto cross_bin = [n_cross](double incl) {
     return std::min(n_cross - 1, static_cast<size_t>(std::max(0.0, incl) / kPi * n_cross));
@@ -209,6 +210,18 @@ StatusOr<VolumeRun> RunBeam(const ThreadJob& job, const ThreadModel& model,
                        // Inclination cross-section (no folding: it is the reciprocity check).
                        const size_t ao = cross_bin(std::acos(Clamp(wo.z, -1.0, 1.0)));
                        for (size_t bnd = 0; bnd < K; ++bnd) pcross[ao * K + bnd] += w[bnd];
+                       // Tally roulette (see the job field): most forced-exit records carry a
+                       // tiny weight (deep collisions) and cost as much as the others to bin and
+                       // add; they survive with probability w_max / threshold, scaled up to it.
+                       double boost = 1.0;
+                       if (roulette > 0) {
+                         double wmax = 0;
+                         for (size_t bnd = 0; bnd < K; ++bnd) wmax = std::max(wmax, w[bnd]);
+                         if (wmax < roulette) {
+                           if (!(wmax > 0) || rng.Uniform() * roulette >= wmax) return;
+                           boost = roulette / wmax;
+                         }
+                       }
                        // Tally into the table: wi and wo in B's frame. With folding, into the
                        // canonical cell of the exit's orbit under the cylinder's symmetries (the
                        // orbit's four cells share the tally at the end).
@@ -221,7 +234,8 @@ StatusOr<VolumeRun> RunBeam(const ThreadJob& job, const ThreadModel& model,
                                              : static_cast<size_t>(ib) * n_out + static_cast<size_t>(ob);
                        if (!cell_selected[c]) return;
                        rec_cell.push_back(static_cast<uint32_t>(c));
-                       for (size_t bnd = 0; bnd < K; ++bnd) rec_w.push_back(X * w[bnd]);
+                       const double xb = X * boost;
+                       for (size_t bnd = 0; bnd < K; ++bnd) rec_w.push_back(xb * w[bnd]);
                      },
                      job.forced_exits);
       }

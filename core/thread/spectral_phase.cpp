@@ -67,12 +67,37 @@ StatusOr<SpectralPhaseTable> SpectralPhaseTable::Build(
     t.g_[b] = first / total;
     t.g_error_ = std::max(t.g_error_, std::abs(t.g_[b] - src.MeanCosine()));
   }
+  // Guide tables (see the header): upper_bound positions at the guide points.
+  t.mu_guide_.resize(kGuide + 1);
+  for (size_t j = 0; j <= kGuide; ++j) {
+    const double x = -1.0 + static_cast<double>(j) * 2.0 / static_cast<double>(kGuide);
+    t.mu_guide_[j] = static_cast<uint32_t>(std::upper_bound(t.mus_.begin(), t.mus_.end(), x) - t.mus_.begin());
+  }
+  t.cdf_guide_.resize(nb * (kGuide + 1));
+  for (size_t b = 0; b < nb; ++b) {
+    const double* cdf = &t.cdf_[b * n];
+    for (size_t j = 0; j <= kGuide; ++j) {
+      const double u = static_cast<double>(j) / static_cast<double>(kGuide);
+      t.cdf_guide_[b * (kGuide + 1) + j] = static_cast<uint32_t>(std::upper_bound(cdf, cdf + n, u) - cdf);
+    }
+  }
+  t.mu_guide_[0] = 0;  // a valid lower bound for any argument (also below the guide's range)
+  for (size_t b = 0; b < nb; ++b) t.cdf_guide_[b * (kGuide + 1)] = 0;
   return t;
 }
 
 size_t SpectralPhaseTable::Interval(double mu) const {
-  auto it = std::upper_bound(mus_.begin(), mus_.end(), mu);
-  size_t i = (it == mus_.begin()) ? 0 : static_cast<size_t>(it - mus_.begin()) - 1;
+  // Guide bin j with x_j <= mu < x_{j+1}, x_j = -1 + 2 j / kGuide (exact in binary); the node
+  // sought (first with mus_ > mu) lies in [mu_guide_[j], mu_guide_[j + 1]].
+  const double scale = 0.5 * static_cast<double>(kGuide);
+  if (!(mu >= -1.0)) mu = -1.0;  // (NaN too)
+  size_t j = static_cast<size_t>(std::clamp((mu + 1.0) * scale, 0.0, static_cast<double>(kGuide - 1)));
+  while (j > 0 && mu < -1.0 + static_cast<double>(j) / scale) --j;
+  while (j + 1 < kGuide && mu >= -1.0 + static_cast<double>(j + 1) / scale) ++j;
+  const auto first = mus_.begin() + mu_guide_[j], last = mus_.begin() + mu_guide_[j + 1];
+  const auto it = std::upper_bound(first, last, mu);
+  const size_t pos = static_cast<size_t>(it - mus_.begin());
+  const size_t i = pos == 0 ? 0 : pos - 1;
   return std::min(i, mus_.size() - 2);
 }
 
@@ -96,7 +121,11 @@ double SpectralPhaseTable::Sample(size_t b, double u) const {
   // Find the interval by bisection on this band's CDF (contiguous).
   const size_t n = mus_.size();
   const double* cdf = &cdf_[b * n];
-  size_t lo = static_cast<size_t>(std::upper_bound(cdf, cdf + n, u) - cdf);
+  // Guide bin j = floor(u kGuide) (exact: kGuide is a power of 2); the first CDF node > u lies in
+  // [guide[j], guide[j + 1]].
+  const uint32_t* guide = &cdf_guide_[b * (kGuide + 1)];
+  const size_t j = std::min(kGuide - 1, static_cast<size_t>(std::max(0.0, u) * static_cast<double>(kGuide)));
+  size_t lo = static_cast<size_t>(std::upper_bound(cdf + guide[j], cdf + guide[j + 1], u) - cdf);
   lo = lo == 0 ? 0 : std::min(lo - 1, n - 2);
   const size_t hi = lo + 1;
   const double c0 = cdf[lo], c1 = cdf[hi];

@@ -11,6 +11,7 @@
 // Thread safety: immutable after construction.
 #pragma once
 
+#include <cstdint>
 #include <memory>
 #include <vector>
 
@@ -43,6 +44,12 @@ class SpectralPhaseTable {
 
  private:
   size_t Interval(double mu) const;  // i with mus_[i] <= mu <= mus_[i+1]
+  // Guide tables (index acceleration only: the searches return what a search of the whole array
+  // would). mu_guide_[j] = first node index i with mus_[i+1] > -1 + j * 2 / kGuide (the interval
+  // of mu = -1 + j * 2 / kGuide); cdf_guide_[b * (kGuide + 1) + j] likewise for band b's CDF at
+  // u = j / kGuide.
+  static constexpr size_t kGuide = 1024;
+  std::vector<uint32_t> mu_guide_, cdf_guide_;
   size_t bands_ = 0;
   bool identical_ = true;
   std::vector<double> mus_;

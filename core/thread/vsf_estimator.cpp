@@ -26,9 +26,24 @@
 namespace weft::thread::internal {
 namespace {
 
+// R, T, A per inclination of the light to the axis (docs/thread.md, "R, T, A per incident
+// direction"). A beam of inclination alpha with p(alpha) ~ sin^2 alpha, entering uniformly in
+// impact parameter, has exactly the flux-weighted (cos theta d omega) distribution of entry
+// directions over an element's hemisphere, with wi_A.x = cos alpha (polar axis x, azimuth = entry
+// position). So the beam's fraction for an inclination bin is the flux-weighted average, over the
+// VSF photons whose wi_A has |wi_A.x| in that bin, of each photon's fractions. Every photon of VSF
+// cell A stands for the flux Omega_perp(A) / photons per cell (equal photon counts per cell): a
+// weighted mean with weight v = Omega_perp(A), standard error by the delta method.
+constexpr int kFracQ = 5;  // reflected, transmitted, absorbed, absorbed tallied, specular
+struct FracSums {
+  std::vector<double> v;   // [alpha_bin * 3 + {count, sum v, sum v^2}]
+  std::vector<double> q;   // [((alpha_bin * K + band) * kFracQ + quantity) * 3 + {v x, v^2 x, v^2 x^2}]
+};
+
 struct VsfBatch {
   std::vector<uint32_t> bins;
   std::vector<double> weights;
+  FracSums frac;
   TraceCounters counters;
   uint64_t photons = 0;
 };
@@ -81,11 +96,23 @@ StatusOr<VolumeRun> RunVsf(const ThreadJob& job, const ThreadModel& model,
     return (t < 0 || p < 0) ? -1 : t * nap + p;
   };
 
+  const size_t n_alpha = g.theta_out.bins();  // inclination bins over [0, 90] deg, as for the beam
+  std::vector<double> cell_proj(nA);          // Omega_perp of each VSF incident cell
+  for (int t = 0; t < nat; ++t)
+    for (int p = 0; p < nap; ++p) {
+      const double t0 = a_theta.edges()[t], t1 = a_theta.edges()[t + 1];
+      cell_proj[static_cast<size_t>(t * nap + p)] =
+          0.5 * (Sqr(std::sin(t1)) - Sqr(std::sin(t0))) * (a_phi.edges()[p + 1] - a_phi.edges()[p]);
+    }
+
   auto work = [&](int task, uint64_t round) {
     VsfBatch out;
     Rng rng(job.seed, task_offset + static_cast<uint64_t>(task), round);
-    std::vector<double> scratch(6 * K), absorbed(K);
+    std::vector<double> scratch(6 * K), absorbed(K), pr(K), pt(K);
+    out.frac.v.assign(n_alpha * 3, 0.0);
+    out.frac.q.assign(n_alpha * K * kFracQ * 3, 0.0);
     const int ti = task / nap, pi = task % nap;
+    const double v = cell_proj[static_cast<size_t>(task)];
     const double c0 = std::cos(a_theta.edges()[ti]), c1 = std::cos(a_theta.edges()[ti + 1]);
     const double p0 = a_phi.edges()[pi], p1 = a_phi.edges()[pi + 1];
     const uint64_t count = BatchPhotons(round);
@@ -100,9 +127,19 @@ StatusOr<VolumeRun> RunVsf(const ThreadJob& job, const ThreadModel& model,
       const Vec3 n(1, 0, 0);
       const double F = FresnelDielectric(ct, n_h);
       Vec3 d;
-      if (!(ct > 0) || F >= 1.0 || !Refract(wi, n, n_h, &d)) continue;
+      std::fill(absorbed.begin(), absorbed.end(), 0.0);
+      std::fill(pr.begin(), pr.end(), 0.0);
+      std::fill(pt.begin(), pt.end(), 0.0);
+      // The light's transverse direction (world azimuth of wi): exits with cos(psi_B - psi_l) > 0
+      // are on the lit half (reflected), the others transmitted, as for the beam.
+      const double psi_l = std::atan2(wi.y, wi.x);
+      const double ax = std::abs(wi_a.x);  // |cos alpha|, alpha folded to [0, 90] deg
+      const size_t ab = std::min(n_alpha - 1, static_cast<size_t>(std::acos(std::min(1.0, ax)) / (0.5 * kPi) * n_alpha));
+      if (ct > 0 && F < 1.0 && Refract(wi, n, n_h, &d)) {
       tracer.Trace(R, 0.0, Normalize(d), 1.0 - F, rng, scratch.data(), absorbed.data(), &out.counters,
                    [&](double psi, const Vec3& wo, const double* w, int) {
+                     const bool lit = std::cos(psi - psi_l) > 0;
+                     for (size_t b = 0; b < K; ++b) (lit ? pr : pt)[b] += w[b];
                      const Vec3 wob = SurfaceFrame(psi).ToLocal(wo);
                      uint32_t cells[4];
                      int counts[4];
@@ -127,13 +164,30 @@ StatusOr<VolumeRun> RunVsf(const ThreadJob& job, const ThreadModel& model,
                        for (size_t b = 0; b < K; ++b) out.weights.push_back(s * w[b]);
                      }
                    });
+      }
+      // This photon's fractions (R + T + A = 1 by bookkeeping, as for the beam).
+      double* fv = &out.frac.v[ab * 3];
+      fv[0] += 1; fv[1] += v; fv[2] += v * v;
+      for (size_t b = 0; b < K; ++b) {
+        const double r = F + pr[b], t = pt[b];
+        const double x[kFracQ] = {r, t, 1.0 - r - t, absorbed[b], F};
+        double* q = &out.frac.q[(ab * K + b) * kFracQ * 3];
+        for (int i = 0; i < kFracQ; ++i) {
+          q[3 * i] += v * x[i];
+          q[3 * i + 1] += v * v * x[i];
+          q[3 * i + 2] += v * v * x[i] * x[i];
+        }
+      }
     }
     return out;
   };
 
   VolumeRun run;
   std::vector<double> S1(entries, 0.0), S2(entries, 0.0);
+  FracSums frac{std::vector<double>(n_alpha * 3, 0.0), std::vector<double>(n_alpha * K * kFracQ * 3, 0.0)};
   auto merge = [&](VsfBatch&& b) {
+    for (size_t i = 0; i < frac.v.size(); ++i) frac.v[i] += b.frac.v[i];
+    for (size_t i = 0; i < frac.q.size(); ++i) frac.q[i] += b.frac.q[i];
     for (size_t r = 0; r < b.bins.size(); ++r) {
       double* s1 = &S1[static_cast<size_t>(b.bins[r]) * K];
       double* s2 = &S2[static_cast<size_t>(b.bins[r]) * K];
@@ -220,6 +274,33 @@ StatusOr<VolumeRun> RunVsf(const ThreadJob& job, const ThreadModel& model,
     }
   }
   run.error = EnergyWeightedError(g, K, run.value, run.se, nullptr);
+
+  // Fractions: weighted means m = sum v x / sum v; se^2 = sum v^2 (x - m)^2 / (sum v)^2 (delta method).
+  run.fractions.resize(n_alpha * K);
+  for (size_t ab = 0; ab < n_alpha; ++ab) {
+    const double cnt = frac.v[ab * 3], sv = frac.v[ab * 3 + 1], sv2 = frac.v[ab * 3 + 2];
+    for (size_t k = 0; k < K; ++k) {
+      FractionRow& fr = run.fractions[ab * K + k];
+      fr.alpha_lo_deg = 90.0 * ab / n_alpha;
+      fr.alpha_hi_deg = 90.0 * (ab + 1) / n_alpha;
+      fr.wavelength_nm = model.bands[k].wavelength_nm;
+      fr.photons = static_cast<uint64_t>(cnt);
+      if (cnt < 2 || !(sv > 0)) continue;
+      const double* q = &frac.q[(ab * K + k) * kFracQ * 3];
+      double mean[kFracQ], se[kFracQ];
+      for (int i = 0; i < kFracQ; ++i) {
+        const double m = q[3 * i] / sv;
+        const double ss = q[3 * i + 2] - 2 * m * q[3 * i + 1] + m * m * sv2;
+        mean[i] = m;
+        se[i] = std::sqrt(std::max(0.0, ss) * cnt / (cnt - 1)) / sv;
+      }
+      fr.reflected = mean[0]; fr.reflected_se = se[0];
+      fr.transmitted = mean[1]; fr.transmitted_se = se[1];
+      fr.absorbed = mean[2]; fr.absorbed_se = se[2];
+      fr.absorbed_tallied = mean[3]; fr.absorbed_tallied_se = se[3];
+      fr.reflected_specular = mean[4];
+    }
+  }
   return run;
 }
 

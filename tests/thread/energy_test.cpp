@@ -85,6 +85,57 @@ TEST(ThreadEnergy, AbsorbedByBookkeepingMatchesTallyWithinError) {
   }
 }
 
+// ---- the VSF estimator's fractions (docs/thread.md, "R, T, A per incident direction") ----
+
+ThreadJob VsfJob(ThreadModel m, uint64_t photons) {
+  ThreadJob job = BeamJob(std::move(m), photons);
+  job.estimator = Estimator::kVsf;
+  job.photons_per_batch = 256;
+  return job;
+}
+
+TEST(ThreadEnergy, VsfNonAbsorbingOneBandReturnsEverything) {
+  // Albedo 1, one band, no roulette: each photon's R + T is 1, so every weighted mean is 1.
+  auto r = RunThreadJob(VsfJob(OneBandModel(50, 0.1, 0.0, 0.7), 40000));
+  ASSERT_TRUE(r.ok()) << r.status().ToString();
+  ASSERT_EQ(r->fractions.size(), 6u);
+  for (const FractionRow& f : r->fractions) {
+    ASSERT_GT(f.photons, 100u) << f.alpha_lo_deg;
+    EXPECT_NEAR(f.reflected + f.transmitted, 1.0, 1e-12) << f.alpha_lo_deg;
+    EXPECT_GT(f.reflected_se, 0.0);
+    EXPECT_GT(f.transmitted, 0.2);
+    EXPECT_NEAR(f.absorbed_tallied, 0.0, 1e-15);
+  }
+  EXPECT_EQ(r->counters.roulette_kills, 0u);
+}
+
+TEST(ThreadEnergy, VsfAbsorbingBookkeepingAndAgainstBeam) {
+  // R + T + A = 1 exactly; A against the tallied absorption; and R, T, A against the beam
+  // estimator's (independent photons) within 4 sigma.
+  ThreadModel m;
+  m.radius_um = 40;
+  m.bands = {HgBand(450, 0.1, 0.03, 0.6), HgBand(650, 0.05, 0.002, 0.3)};
+  auto vsf = RunThreadJob(VsfJob(m, 72000));
+  ASSERT_TRUE(vsf.ok()) << vsf.status().ToString();
+  auto beam = RunThreadJob(BeamJob(m, 60000));
+  ASSERT_TRUE(beam.ok()) << beam.status().ToString();
+  ASSERT_EQ(vsf->fractions.size(), beam->fractions.size());
+  for (size_t i = 0; i < vsf->fractions.size(); ++i) {
+    const FractionRow &f = vsf->fractions[i], &b = beam->fractions[i];
+    EXPECT_NEAR(f.reflected + f.transmitted + f.absorbed, 1.0, 1e-12);
+    EXPECT_GT(f.absorbed, 0.01);
+    EXPECT_LT(std::abs(f.absorbed - f.absorbed_tallied), 4 * std::hypot(f.absorbed_se, f.absorbed_tallied_se))
+        << f.alpha_lo_deg << " " << f.wavelength_nm;
+    EXPECT_LT(std::abs(f.reflected - b.reflected), 4 * std::hypot(f.reflected_se, b.reflected_se))
+        << f.alpha_lo_deg << " " << f.wavelength_nm << ": vsf " << f.reflected << " beam " << b.reflected;
+    EXPECT_LT(std::abs(f.transmitted - b.transmitted), 4 * std::hypot(f.transmitted_se, b.transmitted_se))
+        << f.alpha_lo_deg << " " << f.wavelength_nm << ": vsf " << f.transmitted << " beam " << b.transmitted;
+    EXPECT_LT(std::abs(f.absorbed - b.absorbed), 4 * std::hypot(f.absorbed_se, b.absorbed_se))
+        << f.alpha_lo_deg << " " << f.wavelength_nm;
+    EXPECT_NEAR(f.reflected_specular, b.reflected_specular, 0.01) << f.alpha_lo_deg;
+  }
+}
+
 // ---- clear thread vs exact ray optics (independent of the tracer) ----
 
 // Unpolarised Fresnel reflectance, light from the medium of index n1 into n2 (Born & Wolf 1.5.3).

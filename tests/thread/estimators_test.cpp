@@ -70,6 +70,17 @@ TEST(ThreadEstimators, VsfAndBeamAgreeWithinMonteCarloError) {
     if (std::getenv("WEFT_DEBUG")) std::printf("cell %zu: vsf %.5f beam %.5f z %.2f\n", ib, a, b, (a - b) / std::sqrt(va + vb));
   }
   EXPECT_LT(worst, 4.0) << "hemispherical integrals per incident cell";
+  // R, T, A per inclination and band: the VSF's (flux-weighted over A's hemisphere) against the
+  // beam's, two independent estimates of the same fractions.
+  ASSERT_EQ(vsf->fractions.size(), beam->fractions.size());
+  for (size_t i = 0; i < beam->fractions.size(); ++i) {
+    const FractionRow &a = vsf->fractions[i], &b = beam->fractions[i];
+    ASSERT_GT(a.photons, 1000u);
+    EXPECT_LT(std::abs(a.reflected - b.reflected), 4 * std::hypot(a.reflected_se, b.reflected_se)) << a.alpha_lo_deg;
+    EXPECT_LT(std::abs(a.transmitted - b.transmitted), 4 * std::hypot(a.transmitted_se, b.transmitted_se))
+        << a.alpha_lo_deg;
+    EXPECT_LT(std::abs(a.absorbed - b.absorbed), 4 * std::hypot(a.absorbed_se, b.absorbed_se)) << a.alpha_lo_deg;
+  }
 }
 
 TEST(ThreadEstimators, SharedSpectralPathsAreUnbiased) {
@@ -129,6 +140,53 @@ TEST(ThreadEstimators, ForcedExitsAreUnbiased) {
   }
   std::printf("plain: %.1f s error %.4f; forced: %.1f s error %.4f\n", plain->seconds, plain->volume_error,
               forced->seconds, forced->volume_error);
+}
+
+ThreadJob SmallForcedJob(uint64_t seed, uint64_t photons) {
+  ThreadJob job;
+  job.model.radius_um = 40;
+  job.model.bands = {HgBand(450, 0.12, 0.02, 0.8), HgBand(650, 0.04, 0.002, 0.3)};
+  job.grid = BrdfGrid::ThreadGrid(3, 12);
+  job.effects.surface = false;
+  job.seed = seed;
+  job.threads = 2;
+  job.forced_exits = 2;
+  job.accuracy.photons = photons;
+  return job;
+}
+
+TEST(ThreadEstimators, TallyRouletteIsUnbiased) {
+  // Roulette on the table's records (job.tally_roulette) against none: independent seeds, every
+  // cell within Monte Carlo error. A high threshold (0.05, five times the default) makes most
+  // records go through the roulette.
+  ThreadJob job = SmallForcedJob(61, 120'000);
+  job.tally_roulette = 0;
+  auto off = RunThreadJob(job);
+  ASSERT_TRUE(off.ok()) << off.status().ToString();
+  job.tally_roulette = 0.05;
+  job.seed = 62;
+  auto on = RunThreadJob(job);
+  ASSERT_TRUE(on.ok()) << on.status().ToString();
+  ExpectAgreement(Compare(on->volume, on->volume_se, off->volume, off->volume_se, 0.2), "tally roulette vs none");
+  std::printf("roulette off: %.1f s error %.4f; 0.05: %.1f s error %.4f\n", off->seconds, off->volume_error,
+              on->seconds, on->volume_error);
+}
+
+TEST(ThreadEstimators, FoldedSymmetriesAgreeWithUnfoldedTallies) {
+  // The cylinder's mirror symmetries (y -> -y, x -> -x of B's frame): each cell estimated from its
+  // own exits only (unfolded) against the orbit-averaged table (folded), independent seeds.
+  ThreadJob job = SmallForcedJob(71, 150'000);
+  job.fold_symmetries = false;
+  auto unfolded = RunThreadJob(job);
+  ASSERT_TRUE(unfolded.ok()) << unfolded.status().ToString();
+  job.fold_symmetries = true;
+  job.seed = 72;
+  auto folded = RunThreadJob(job);
+  ASSERT_TRUE(folded.ok()) << folded.status().ToString();
+  ExpectAgreement(Compare(folded->volume, folded->volume_se, unfolded->volume, unfolded->volume_se, 0.2),
+                  "folded vs unfolded");
+  // Folding pools four cells: the error falls by ~2 at equal photons.
+  EXPECT_LT(folded->volume_error, 0.7 * unfolded->volume_error);
 }
 
 }  // namespace

@@ -1,0 +1,59 @@
+// SpectralPhaseTable's guide tables only narrow its searches: sampling still inverts the table's
+// CDF (checked against Henyey-Greenstein's closed-form inverse, at and around every guide point)
+// and evaluation still interpolates between the right nodes.
+#include <cmath>
+#include <memory>
+
+#include <gtest/gtest.h>
+
+#include "core/medium/phase.h"
+#include "core/thread/spectral_phase.h"
+
+namespace weft::thread {
+namespace {
+
+TEST(SpectralPhaseGuide, SampleInvertsTheCdfAtEveryGuidePoint) {
+  std::vector<std::shared_ptr<const PhaseFunction>> phases = {std::make_shared<HenyeyGreensteinPhase>(0.85),
+                                                             std::make_shared<HenyeyGreensteinPhase>(-0.3),
+                                                             std::make_shared<HenyeyGreensteinPhase>(0.0)};
+  auto t = SpectralPhaseTable::Build(phases);
+  ASSERT_TRUE(t.ok()) << t.status().ToString();
+  for (size_t b = 0; b < phases.size(); ++b) {
+    double prev = -2;
+    for (int j = 0; j <= 4096; ++j) {
+      for (int d = -1; d <= 1; ++d) {
+        double u = j / 4096.0;
+        if (d < 0) u = std::nextafter(u, -1.0);
+        if (d > 0) u = std::nextafter(u, 2.0);
+        if (u < 0 || u >= 1) continue;
+        const double mu = t->Sample(b, u);
+        EXPECT_GE(mu, prev) << "band " << b << " u " << u;  // monotone across guide bins
+        prev = mu;
+        // The table is the piecewise-linear interpolant of the source: its inverse CDF is within
+        // a small multiple of the node spacing (<= 1.6e-3 in mu) of the source's.
+        EXPECT_NEAR(mu, phases[b]->SampleCosTheta(u), 2e-4) << "band " << b << " u " << u;
+      }
+    }
+  }
+}
+
+TEST(SpectralPhaseGuide, EvalInterpolatesAtEveryGuidePoint) {
+  std::vector<std::shared_ptr<const PhaseFunction>> phases = {std::make_shared<HenyeyGreensteinPhase>(0.9),
+                                                             std::make_shared<HenyeyGreensteinPhase>(0.2)};
+  auto t = SpectralPhaseTable::Build(phases);
+  ASSERT_TRUE(t.ok());
+  double out[2];
+  for (int j = 0; j <= 8192; ++j) {
+    for (double mu : {-1.0 + j / 4096.0, std::nextafter(-1.0 + j / 4096.0, -2.0)}) {
+      if (mu < -1 || mu > 1) continue;
+      t->EvalAll(mu, out);
+      for (size_t b = 0; b < 2; ++b) {
+        EXPECT_EQ(out[b], t->Eval(b, mu));
+        EXPECT_NEAR(out[b], phases[b]->Eval(mu), 2e-3 * phases[b]->Eval(mu)) << b << " " << mu;
+      }
+    }
+  }
+}
+
+}  // namespace
+}  // namespace weft::thread
