@@ -31,6 +31,7 @@ StatusOr<ThreadTracer> ThreadTracer::Create(const ThreadModel& model, VolumeOrde
   t.radius_ = model.radius_um;
   t.n_host_ = model.n_host;
   t.order_ = order;
+  t.exp_tables_ = &ExponentialTables();
   std::vector<std::shared_ptr<const PhaseFunction>> phases;
   for (const ThreadBand& b : model.bands) {
     t.sigma_t_.push_back(b.sigma_t());

@@ -1,7 +1,8 @@
 // Photon tracing inside one thread (infinite cylinder, axis world z), all bands at once.
 //
-// One engine, any boundary: TraceIn<G> runs the walk below in any geometry G of the
-// TransportGeometry concept (core/transport/geometry.h: Exit / Snap / Contains / n_inside), e.g.
+// One engine, any boundary: TraceIn<G> runs the project's one walk (core/transport/walk.h, the
+// loop `weft slab` runs too) with the thread's path (ThreadTracer::Path below: K band weights) in
+// any geometry G of the TransportGeometry concept (core/transport/geometry.h), e.g.
 // core/transport's SlabGeometry, where it is validated against the published slab references
 // (tests/thread/slab_validation_test.cpp). Trace(px, py, ...) is TraceIn in the thread's own
 // cylinder (ThreadWall, cylinder.h) with the exit point reported as its angular position. The
@@ -47,6 +48,7 @@
 #include <cmath>
 #include <cstdint>
 #include <string>
+#include <type_traits>
 #include <vector>
 
 #include "core/base/rng.h"
@@ -56,7 +58,10 @@
 #include "core/thread/cylinder.h"
 #include "core/thread/spectral_phase.h"
 #include "core/thread/thread_model.h"
+#include "core/transport/direction.h"
+#include "core/transport/exponential.h"
 #include "core/transport/geometry.h"
+#include "core/transport/walk.h"
 
 namespace weft::thread {
 
@@ -125,165 +130,206 @@ class ThreadTracer {
   std::vector<double> sigma_t_, albedo_;
   bool same_sigma_t_ = true;
   SpectralPhaseTable phase_;
+  const ziggurat_internal::Tables* exp_tables_ = nullptr;
+
+  template <class OnExit>
+  class Path;
 };
 
 // ---- implementation ----
+
+// The thread engine's path for the walk (core/transport/walk.h): K band weights with the spectral
+// MIS ratios, forced exits at collisions, single scattering. See the file comment.
+template <class OnExit>
+class ThreadTracer::Path {
+ public:
+  Path(const ThreadTracer& t, double w0, Rng& rng, double* scratch, double* absorbed,
+       TraceCounters* counters, OnExit& on_exit, int forced_exits)
+      : t_(t),
+        K_(t.bands()),
+        r_(scratch),
+        a_(scratch + K_),
+        ph_(scratch + 2 * K_),
+        w_(scratch + 3 * K_),
+        rf_(scratch + 4 * K_),
+        phf_(scratch + 5 * K_),
+        absorbed_(absorbed),
+        counters_(counters),
+        on_exit_(on_exit),
+        forced_exits_(forced_exits),
+        w0_(w0),
+        hero_(K_ == 1 ? 0 : rng.UniformInt(static_cast<uint32_t>(K_))),
+        st_h_(t.sigma_t_[hero_]),
+        inv_st_h_(st_h_ > 0 ? 1.0 / st_h_ : 0.0),
+        no_collisions_(!(st_h_ > 0)) {
+    for (size_t k = 0; k < K_; ++k) {
+      r_[k] = 1.0;
+      a_[k] = w0;
+    }
+    counters_->photons++;
+  }
+
+  double FreePath(Rng& rng) {
+    s_ = no_collisions_ ? HUGE_VAL : SampleExponential(rng, *t_.exp_tables_) * inv_st_h_;
+    return s_;
+  }
+
+  template <class G>
+  bool Collide(const G& geom, const Vec3& q, Vec3* d, Rng& rng) {
+    const size_t K = K_;
+    // Hero-sampled collision: segment ratios and the sigma_t ratio of the collision density.
+    if (!t_.same_sigma_t_) {
+      for (size_t k = 0; k < K; ++k) {
+        r_[k] *= std::exp(-(t_.sigma_t_[k] - st_h_) * s_) * (t_.sigma_t_[k] / st_h_);
+      }
+    }
+    {  // absorption tally: weight times (1 - albedo) at this collision
+      const double inv_m = 1.0 / MeanR();
+      for (size_t k = 0; k < K; ++k) absorbed_[k] += a_[k] * (1.0 - t_.albedo_[k]) * r_[k] * inv_m;
+    }
+    counters_->collisions++;
+    if (order_ >= 1) counters_->collisions_after_first++;
+    // Scatter: hero's phase function; MIS ratio of every band's density at that angle.
+    const double mu = t_.phase_.Sample(hero_, rng.Uniform());
+    const CosSin phi = SampleAzimuth(rng);
+    if (!t_.phase_.identical()) {
+      t_.phase_.EvalAll(mu, ph_);
+      const double inv = 1.0 / ph_[hero_];
+      for (size_t k = 0; k < K; ++k) r_[k] *= ph_[k] * inv;
+    }
+    // Forced exits from this collision (before the albedo is applied to a, see the file comment).
+    for (int m = 0; m < forced_exits_; ++m) ForcedExit(geom, q, *d, rng);
+    direct_ = forced_exits_ > 0;
+    for (size_t k = 0; k < K; ++k) a_[k] *= t_.albedo_[k];
+    *d = RotateDirection(*d, mu, phi.c, phi.s);
+    ++order_;
+    if (t_.order_ == VolumeOrder::kSingle) no_collisions_ = frozen_ = true;
+    // Keep the ratios in range (the weights depend only on their ratios).
+    double rmax = 0;
+    for (size_t k = 0; k < K; ++k) rmax = std::max(rmax, r_[k]);
+    if (rmax > 1e100 || rmax < 1e-100) {
+      for (size_t k = 0; k < K; ++k) r_[k] /= rmax;
+    }
+    return Roulette(rng);
+  }
+
+  void OnWall(double t) {
+    counters_->wall_hits++;
+    if (frozen_) {
+      for (size_t k = 0; k < K_; ++k) a_[k] *= std::exp(-t_.sigma_t_[k] * t);
+    } else if (!t_.same_sigma_t_) {
+      for (size_t k = 0; k < K_; ++k) r_[k] *= std::exp(-(t_.sigma_t_[k] - st_h_) * t);
+    }
+  }
+
+  void Exit(const Vec3& p, const Vec3&, const BoundaryHit& hit, const Vec3& wo) {
+    if (direct_) return;  // estimated by the forced exits of the last collision
+    const double inv_m = 1.0 / MeanR();
+    for (size_t k = 0; k < K_; ++k) w_[k] = a_[k] * r_[k] * inv_m;
+    counters_->exits++;
+    counters_->max_order = std::max(counters_->max_order, order_);
+    on_exit_(p, hit, Normalize(wo), static_cast<const double*>(w_), order_);
+  }
+
+  bool OnReflect(Rng& rng) {
+    direct_ = false;
+    return !frozen_ || Roulette(rng);
+  }
+
+  // Step cap, or a ray that can neither collide nor reach a wall: reported as step_limit.
+  void End(Fate) { counters_->step_limit++; }
+
+ private:
+  double MeanR() const {
+    double s = 0;
+    for (size_t k = 0; k < K_; ++k) s += r_[k];
+    return s / static_cast<double>(K_);
+  }
+
+  // Russian roulette on the largest band weight; false if the photon is killed.
+  bool Roulette(Rng& rng) {
+    const double inv_m = 1.0 / MeanR();
+    double wmax = 0;
+    for (size_t k = 0; k < K_; ++k) wmax = std::max(wmax, a_[k] * r_[k] * inv_m);
+    if (wmax >= kRouletteThreshold * w0_) return true;
+    const double q = wmax / (kRouletteThreshold * w0_);
+    if (!(q > 0) || rng.Uniform() >= q) {
+      counters_->roulette_kills++;
+      return false;
+    }
+    for (size_t k = 0; k < K_; ++k) a_[k] /= q;
+    return true;
+  }
+
+  // One forced exit from the collision at p (incoming direction d): a direction from the hero's
+  // phase function followed straight to the wall, its refracted part tallied (file comment).
+  template <class G>
+  void ForcedExit(const G& geom, const Vec3& p, const Vec3& d, Rng& rng) {
+    const size_t K = K_;
+    const double fmu = t_.phase_.Sample(hero_, rng.Uniform());
+    const CosSin fphi = SampleAzimuth(rng);
+    const Vec3 fd = RotateDirection(d, fmu, fphi.c, fphi.s);
+    const BoundaryHit fhit = geom.Exit(p, fd);
+    const double ft = fhit.t;
+    if (!std::isfinite(ft)) return;
+    const Vec3 fq = geom.Snap(p + fd * ft, fhit);
+    const Vec3& fn = fhit.n;
+    const double inv_eta = fhit.n_outside / geom.n_inside();
+    const double fF = FresnelDielectric(std::abs(Dot(fd, fn)), inv_eta);
+    Vec3 fwo;
+    if (fF >= 1.0 || !Refract(-fd, -fn, inv_eta, &fwo)) return;
+    double fm = 0;
+    if (!t_.phase_.identical()) {
+      t_.phase_.EvalAll(fmu, phf_);
+      const double inv = 1.0 / phf_[hero_];
+      for (size_t k = 0; k < K; ++k) {
+        rf_[k] = r_[k] * phf_[k] * inv;
+        fm += rf_[k];
+      }
+    } else {
+      for (size_t k = 0; k < K; ++k) {
+        rf_[k] = r_[k];
+        fm += rf_[k];
+      }
+    }
+    const double scale = (1.0 - fF) * static_cast<double>(K) / (fm * forced_exits_);
+    for (size_t k = 0; k < K; ++k) {
+      w_[k] = a_[k] * t_.albedo_[k] * rf_[k] * std::exp(-t_.sigma_t_[k] * ft) * scale;
+    }
+    counters_->exits++;
+    counters_->max_order = std::max(counters_->max_order, order_ + 1);
+    on_exit_(fq, fhit, Normalize(fwo), static_cast<const double*>(w_), order_ + 1);
+  }
+
+  const ThreadTracer& t_;
+  const size_t K_;
+  double* const r_;    // p_k / p_h (up to a common factor)
+  double* const a_;    // albedo_b^n, roulette boosts, single-scattering attenuation
+  double* const ph_;   // phase densities at the sampled angle
+  double* const w_;    // exit weights
+  double* const rf_;   // forced exits: ratios with the forced direction's phase
+  double* const phf_;
+  double* const absorbed_;
+  TraceCounters* const counters_;
+  OnExit& on_exit_;
+  const int forced_exits_;
+  const double w0_;
+  const size_t hero_;
+  const double st_h_, inv_st_h_;
+  bool no_collisions_;   // clear hero band, or frozen
+  bool frozen_ = false;  // kSingle after the first scattering: no more collisions are sampled
+  bool direct_ = false;  // no wall reflection since the last collision (forced exits only)
+  int order_ = 0;
+  double s_ = 0;         // the last free path
+};
 
 template <TransportGeometry G, class OnExit>
 void ThreadTracer::TraceIn(const G& geom, Vec3 p, Vec3 d, double w0, Rng& rng, double* scratch,
                            double* absorbed, TraceCounters* counters, OnExit&& on_exit,
                            int forced_exits) const {
-  const size_t K = bands();
-  double* r = scratch;          // p_k / p_h (up to a common factor)
-  double* a = scratch + K;      // albedo_b^n, roulette boosts, single-scattering attenuation
-  double* ph = scratch + 2 * K; // phase densities at the sampled angle
-  double* w = scratch + 3 * K;  // exit weights
-  double* rf = scratch + 4 * K; // forced exits: ratios with the forced direction's phase
-  double* phf = scratch + 5 * K;
-  bool direct = false;          // no wall reflection since the last collision (forced exits only)
-  const size_t hero = K == 1 ? 0 : rng.UniformInt(static_cast<uint32_t>(K));
-  const double st_h = sigma_t_[hero];
-  for (size_t k = 0; k < K; ++k) {
-    r[k] = 1.0;
-    a[k] = w0;
-  }
-  counters->photons++;
-  int order = 0;
-  bool frozen = false;  // kSingle after the first scattering: no more collisions are sampled
-  const double n_in = geom.n_inside();
-  auto mean_r = [&]() {
-    double s = 0;
-    for (size_t k = 0; k < K; ++k) s += r[k];
-    return s / static_cast<double>(K);
-  };
-  auto roulette = [&]() -> bool {  // returns false if the photon is killed
-    const double inv_m = 1.0 / mean_r();
-    double wmax = 0;
-    for (size_t k = 0; k < K; ++k) wmax = std::max(wmax, a[k] * r[k] * inv_m);
-    if (wmax >= kRouletteThreshold * w0) return true;
-    const double q = wmax / (kRouletteThreshold * w0);
-    if (!(q > 0) || rng.Uniform() >= q) {
-      counters->roulette_kills++;
-      return false;
-    }
-    for (size_t k = 0; k < K; ++k) a[k] /= q;
-    return true;
-  };
-  for (uint64_t events = 0;; ++events) {
-    if (events >= kMaxEvents) {
-      counters->step_limit++;
-      return;
-    }
-    // Free path first; the wall is solved for only when the path's end point leaves the convex
-    // medium (geometry.h). t_coll = inf (frozen, clear band) never lands inside.
-    const double t_coll = (frozen || !(st_h > 0)) ? HUGE_VAL : -std::log(rng.UniformOpenZero()) / st_h;
-    const Vec3 q = p + d * t_coll;
-    if (t_coll < HUGE_VAL && geom.Contains(q)) {
-      // Collision (hero-sampled): segment ratios and the sigma_t ratio of the collision density.
-      p = q;
-      if (!same_sigma_t_) {
-        for (size_t k = 0; k < K; ++k) r[k] *= std::exp(-(sigma_t_[k] - st_h) * t_coll) * (sigma_t_[k] / st_h);
-      }
-      // Absorption tally: weight times (1 - albedo) at this collision.
-      {
-        const double inv_m = 1.0 / mean_r();
-        for (size_t k = 0; k < K; ++k) absorbed[k] += a[k] * (1.0 - albedo_[k]) * r[k] * inv_m;
-      }
-      counters->collisions++;
-      if (order >= 1) counters->collisions_after_first++;
-      // Scatter: hero's phase function; MIS ratio of every band's density at that angle.
-      const double mu = phase_.Sample(hero, rng.Uniform());
-      const double phi = 2.0 * 3.14159265358979323846 * rng.Uniform();
-      if (!phase_.identical()) {
-        phase_.EvalAll(mu, ph);
-        const double inv = 1.0 / ph[hero];
-        for (size_t k = 0; k < K; ++k) r[k] *= ph[k] * inv;
-      }
-      // Forced exits from this collision (before the albedo is applied to a, see the header).
-      for (int m = 0; m < forced_exits; ++m) {
-        const double fmu = phase_.Sample(hero, rng.Uniform());
-        const double fphi = 2.0 * 3.14159265358979323846 * rng.Uniform();
-        const double fs = std::sqrt(std::max(0.0, 1.0 - fmu * fmu));
-        const Frame ff = Frame::FromNormal(d);
-        const Vec3 fd = Normalize(ff.FromLocal(Vec3(fs * std::cos(fphi), fs * std::sin(fphi), fmu)));
-        const BoundaryHit fhit = geom.Exit(p, fd);
-        const double ft = fhit.t;
-        if (!std::isfinite(ft)) continue;
-        const Vec3 fq = geom.Snap(p + fd * ft, fhit);
-        const Vec3& fn = fhit.n;
-        const double inv_eta = fhit.n_outside / n_in;
-        const double fF = FresnelDielectric(std::abs(Dot(fd, fn)), inv_eta);
-        Vec3 fwo;
-        if (fF >= 1.0 || !Refract(-fd, -fn, inv_eta, &fwo)) continue;
-        double fm = 0;
-        if (!phase_.identical()) {
-          phase_.EvalAll(fmu, phf);
-          const double inv = 1.0 / phf[hero];
-          for (size_t k = 0; k < K; ++k) {
-            rf[k] = r[k] * phf[k] * inv;
-            fm += rf[k];
-          }
-        } else {
-          for (size_t k = 0; k < K; ++k) {
-            rf[k] = r[k];
-            fm += rf[k];
-          }
-        }
-        const double scale = (1.0 - fF) * static_cast<double>(K) / (fm * forced_exits);
-        for (size_t k = 0; k < K; ++k) w[k] = a[k] * albedo_[k] * rf[k] * std::exp(-sigma_t_[k] * ft) * scale;
-        counters->exits++;
-        counters->max_order = std::max(counters->max_order, order + 1);
-        on_exit(fq, fhit, Normalize(fwo), static_cast<const double*>(w), order + 1);
-      }
-      direct = forced_exits > 0;
-      for (size_t k = 0; k < K; ++k) a[k] *= albedo_[k];
-      const double sin_t = std::sqrt(std::max(0.0, 1.0 - mu * mu));
-      const Frame f = Frame::FromNormal(d);
-      d = Normalize(f.FromLocal(Vec3(sin_t * std::cos(phi), sin_t * std::sin(phi), mu)));
-      ++order;
-      if (order_ == VolumeOrder::kSingle) frozen = true;
-      // Keep the ratios in range (the weights depend only on their ratios).
-      double rmax = 0;
-      for (size_t k = 0; k < K; ++k) rmax = std::max(rmax, r[k]);
-      if (rmax > 1e100 || rmax < 1e-100) {
-        for (size_t k = 0; k < K; ++k) r[k] /= rmax;
-      }
-      if (!roulette()) return;
-      continue;
-    }
-    const BoundaryHit hit = geom.Exit(p, d);
-    const double t_wall = hit.t;
-    if (!std::isfinite(t_wall)) {  // parallel to every wall in a clear band: never exits
-      counters->step_limit++;
-      return;
-    }
-    // Wall hit from inside.
-    p = geom.Snap(p + d * t_wall, hit);
-    counters->wall_hits++;
-    if (frozen) {
-      for (size_t k = 0; k < K; ++k) a[k] *= std::exp(-sigma_t_[k] * t_wall);
-    } else if (!same_sigma_t_) {
-      for (size_t k = 0; k < K; ++k) r[k] *= std::exp(-(sigma_t_[k] - st_h) * t_wall);
-    }
-    const Vec3& n = hit.n;
-    const double inv_eta = hit.n_outside / n_in;
-    const double cos_in = Dot(d, n);
-    const double F = FresnelDielectric(std::abs(cos_in), inv_eta);
-    Vec3 wo;
-    if (rng.Uniform() < F || !Refract(-d, -n, inv_eta, &wo)) {
-      d = Normalize(d - n * (2.0 * cos_in));
-      direct = false;
-      if (frozen && !roulette()) return;
-      continue;
-    }
-    if (direct) return;  // estimated by the forced exits of the last collision
-    const double inv_m = 1.0 / mean_r();
-    for (size_t k = 0; k < K; ++k) w[k] = a[k] * r[k] * inv_m;
-    counters->exits++;
-    counters->max_order = std::max(counters->max_order, order);
-    on_exit(p, hit, Normalize(wo), static_cast<const double*>(w), order);
-    return;
-  }
+  Path<std::remove_reference_t<OnExit>> path(*this, w0, rng, scratch, absorbed, counters, on_exit,
+                                             forced_exits);
+  Walk(geom, path, p, d, rng, static_cast<int64_t>(kMaxEvents));
 }
 
 }  // namespace weft::thread

@@ -65,4 +65,9 @@ double SampleSlow(Rng& rng, int layer, double x) {
   }
 }
 
+SlowDraw SampleSlowCopy(Rng rng, int layer, double x) {
+  const double v = SampleSlow(rng, layer, x);
+  return {v, rng};
+}
+
 }  // namespace weft::ziggurat_internal

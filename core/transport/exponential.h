@@ -30,6 +30,13 @@ struct Tables {
 };
 const Tables& GetTables();
 double SampleSlow(Rng& rng, int layer, double x);
+// The same, on a copy of the generator returned with the draw: the caller's Rng never has its
+// address passed out of line, so the compiler can keep its state in registers in hot loops.
+struct SlowDraw {
+  double x;
+  Rng rng;
+};
+SlowDraw SampleSlowCopy(Rng rng, int layer, double x);
 }  // namespace ziggurat_internal
 
 // The tables; fetch once and pass to SampleExponential in hot loops (saves a call per draw).
@@ -44,7 +51,9 @@ inline double SampleExponential(Rng& rng, const ziggurat_internal::Tables& t) {
   // The top 53 bits (disjoint from the layer's 8); int64 -> double is one instruction.
   const double u = static_cast<double>(static_cast<int64_t>(bits >> 11)) * 0x1.0p-53;
   if (u < t.ratio[layer]) return u * t.x[layer];
-  return ziggurat_internal::SampleSlow(rng, layer, u * t.x[layer]);
+  const ziggurat_internal::SlowDraw slow = ziggurat_internal::SampleSlowCopy(rng, layer, u * t.x[layer]);
+  rng = slow.rng;
+  return slow.x;
 }
 inline double SampleExponential(Rng& rng) { return SampleExponential(rng, ExponentialTables()); }
 

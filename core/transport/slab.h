@@ -21,7 +21,8 @@ class SlabGeometry {
 
   // REQUIRES: Validate(...) ok.
   SlabGeometry(double thickness, double n_slab, double n_above, double n_below)
-      : thickness_(thickness), n_(n_slab), n_above_(n_above), n_below_(n_below) {}
+      : thickness_(thickness), bottom_(-thickness), n_(n_slab), n_above_(n_above),
+        n_below_(n_below) {}
   static Status Validate(double thickness, double n_slab, double n_above, double n_below);
 
   double thickness() const { return thickness_; }
@@ -34,7 +35,7 @@ class SlabGeometry {
     // sign is a coin flip for the branch predictor). d.z == 0 gives t = inf (or NaN -> inf).
     BoundaryHit h;
     const bool up = d.z > 0;
-    const double plane = up ? 0.0 : -thickness_;  // -inf for the semi-infinite slab
+    const double plane = up ? 0.0 : bottom_;  // -inf for the semi-infinite slab
     const double t = (plane - p.z) / d.z;
     h.t = d.z != 0 ? MaxZero(t) : std::numeric_limits<double>::infinity();
     h.n = {0, 0, up ? 1.0 : -1.0};
@@ -42,14 +43,14 @@ class SlabGeometry {
     h.surface = up ? kTop : kBottom;
     return h;
   }
-  bool Contains(const Vec3& q) const { return q.z <= 0.0 && q.z >= -thickness_; }
+  bool Contains(const Vec3& q) const { return q.z <= 0.0 && q.z >= bottom_; }
   Vec3 Snap(const Vec3& p, const BoundaryHit& hit) const {
-    return {p.x, p.y, hit.surface == kTop ? 0.0 : -thickness_};
+    return {p.x, p.y, hit.surface == kTop ? 0.0 : bottom_};
   }
   std::string ToString() const;
 
  private:
-  double thickness_, n_, n_above_, n_below_;
+  double thickness_, bottom_, n_, n_above_, n_below_;  // bottom_ = -thickness_
 };
 
 static_assert(TransportGeometry<SlabGeometry>);

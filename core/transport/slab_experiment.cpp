@@ -13,22 +13,29 @@
 namespace weft {
 namespace {
 
-// Collects one photon's contributions, then adds them to the tally's moments.
+// Tallies one photon. A history ends at most once, by one exit or one discard, so those add
+// their weight (and its square) to the tally directly: the per-photon sums of the exit
+// quantities are that one weight, and the other quantities' contributions are 0 (adding 0 and
+// 0^2 changes no sum). Absorption and roulette can happen several times per history and are summed
+// per photon first. The top exits also add r_specular x r_diffuse of their photon (the cross term
+// of r_total's sum of squares, see SlabTally::DeriveTotals).
 struct SlabSink : NullSink {
-  double r_diffuse = 0, t_unscattered = 0, t_diffuse = 0, absorbed = 0, discarded = 0,
-         roulette = 0;
+  SlabTally* tally = nullptr;
+  double r_specular = 0;  // this photon's specular part
+  double absorbed = 0, roulette = 0;
   void OnExit(const Photon& ph, const Vec3&, const BoundaryHit& hit) {
     if (hit.surface == SlabGeometry::kTop) {
-      r_diffuse += ph.w;
+      tally->r_diffuse.Add(ph.w);
+      tally->r_cross += r_specular * ph.w;
     } else if (ph.n_scatter == 0) {
-      t_unscattered += ph.w;
+      tally->t_unscattered.Add(ph.w);
     } else {
-      t_diffuse += ph.w;
+      tally->t_diffuse.Add(ph.w);
     }
   }
   void OnAbsorb(const Photon&, double w) { absorbed += w; }
   void OnRoulette(const Photon&, double delta) { roulette += delta; }
-  void OnDiscard(const Photon& ph, Fate) { discarded += ph.w; }
+  void OnDiscard(const Photon& ph, Fate) { tally->discarded.Add(ph.w); }
 };
 
 bool FiniteNonNegative(double v) { return std::isfinite(v) && v >= 0; }
@@ -60,10 +67,22 @@ void SlabTally::Merge(const SlabTally& o) {
   roulette.Merge(o.roulette);
   r_total.Merge(o.r_total);
   t_total.Merge(o.t_total);
+  r_cross += o.r_cross;
   counters.Merge(o.counters);
 }
 
-void RunSlabBatch(const SlabSpec& spec, uint64_t count, Rng& rng, SlabTally* tally) {
+void SlabTally::DeriveTotals() {
+  // Per photon r_total = r_specular + r_diffuse, so its sum of squares is the parts' plus twice
+  // the cross term; t_unscattered and t_diffuse never both occur in one history (one exit).
+  r_total = {r_specular.sum + r_diffuse.sum, r_specular.sum_sq + 2.0 * r_cross + r_diffuse.sum_sq};
+  t_total = {t_unscattered.sum + t_diffuse.sum, t_unscattered.sum_sq + t_diffuse.sum_sq};
+}
+
+void RunSlabBatch(const SlabSpec& spec, uint64_t count, Rng& batch_rng, SlabTally* tally) {
+  // A local generator (copied back at the end) cannot alias the tally, so its state stays in
+  // registers in the loop.
+  Rng rng = batch_rng;
+  TransportCounters counters;  // local for the same reason
   const SlabGeometry slab(spec.thickness, spec.n, spec.n_above, spec.n_below);
   const HenyeyGreensteinPhase hg(spec.g);
   const TransportMedium medium{spec.mus, spec.mua, &hg};
@@ -101,20 +120,18 @@ void RunSlabBatch(const SlabSpec& spec, uint64_t count, Rng& rng, SlabTally* tal
     }
     tally->r_specular.Add(entry.reflected);
     SlabSink sink;
+    sink.tally = tally;
+    sink.r_specular = entry.reflected;
     if (entry.entered) {
-      tracer.Trace(&ph, rng, sink, &tally->counters);
+      tracer.Trace(&ph, rng, sink, &counters);
     } else {
-      tally->counters.CountEnd(0);
+      counters.CountEnd(0);
     }
-    tally->r_diffuse.Add(sink.r_diffuse);
-    tally->t_unscattered.Add(sink.t_unscattered);
-    tally->t_diffuse.Add(sink.t_diffuse);
     tally->absorbed.Add(sink.absorbed);
-    tally->discarded.Add(sink.discarded);
-    tally->roulette.Add(sink.roulette);
-    tally->r_total.Add(entry.reflected + sink.r_diffuse);
-    tally->t_total.Add(sink.t_unscattered + sink.t_diffuse);
+    if (sink.roulette != 0) tally->roulette.Add(sink.roulette);
   }
+  tally->counters.Merge(counters);
+  batch_rng = rng;
 }
 
 StatusOr<SlabResult> RunSlab(const SlabSpec& spec) {
@@ -135,6 +152,7 @@ StatusOr<SlabResult> RunSlab(const SlabSpec& spec) {
   SlabResult r;
   r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   r.tally = std::move(tally).value();
+  r.tally.DeriveTotals();
   r.photons = spec.photons;
   return r;
 }

@@ -50,9 +50,12 @@ struct SlabSpec {
 
 struct SlabTally {
   Moments r_specular, r_diffuse, t_unscattered, t_diffuse, absorbed, discarded, roulette;
-  Moments r_total, t_total;
+  Moments r_total, t_total;  // filled by DeriveTotals (RunSlab calls it), not by RunSlabBatch
+  double r_cross = 0;        // sum over photons of r_specular * r_diffuse
   TransportCounters counters;
   void Merge(const SlabTally& o);
+  // r_total and t_total from the parts (exact: a history has at most one exit).
+  void DeriveTotals();
 };
 
 struct SlabResult {

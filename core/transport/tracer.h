@@ -1,22 +1,14 @@
-// The photon tracer: one photon history inside a homogeneous medium bounded by a geometry
-// (SlabGeometry, CylinderGeometry or any TransportGeometry), and the entry through a smooth
-// dielectric surface. The same code runs for every geometry; only Exit/Snap differ.
-//
-// One step of TracePhoton:
-//  1. free path s = Exp(1) / sigma_t (ziggurat, exponential.h). The media are convex, so the
-//     path stays inside iff its end point does (geometry.Contains): then step 3. Otherwise the
-//     wall distance t from geometry.Exit, decided by the direction, and s < t still means an
-//     interaction (rounding at the wall). A fresh s after every boundary reflection is exact
-//     (memorylessness).
-//  2. the path leaves: move to the wall (re-projected), Fresnel for unpolarised light with
-//     eta = n_outside / n_inside: reflect with probability R (R = 1 under total internal
-//     reflection) and continue, or refract out: sink.OnExit, Fate::kExited.
-//  3. the path ends inside: an interaction (counted as an event). Analog: absorbed with P =
+// The photon tracer of one band: one photon history inside a homogeneous medium bounded by a
+// geometry (SlabGeometry, CylinderGeometry or any TransportGeometry), and the entry through a
+// smooth dielectric surface. The loop is the project's one walk (walk.h: free path, convex
+// end-point test, wall, Fresnel); this file supplies its one-band path (SingleBandPath):
+//  * collision (counted as an event). Analog (the source's algorithm): absorbed with P =
 //    sigma_a / sigma_t (sink.OnAbsorb(w), Fate::kAbsorbed). Weighted: sink.OnAbsorb(w (1 -
 //    albedo)), w *= albedo, then Russian roulette below the threshold (sink.OnRoulette(delta) with
 //    delta = -w for a kill, (boost - 1) w for a survivor: E[delta] = 0).
-//  4. scattering: cos theta from the phase function, azimuth uniform (direction.h). A photon that
-//     would exceed max_scatterings ends here instead (sink.OnDiscard, Fate::kScatterCap).
+//  * scattering: cos theta from the phase function, azimuth uniform (direction.h). A photon that
+//    would exceed max_scatterings ends here instead (sink.OnDiscard, Fate::kScatterCap).
+//  * refraction out: sink.OnExit, Fate::kExited.
 // Termination: analog photons end by absorption or exit (absorption probability per event >= 1 -
 // albedo); weighted photons end by exit or roulette (their weight falls geometrically). Both are
 // unbiased. max_steps is a safety net only: reaching it is counted as a rare event
@@ -47,6 +39,7 @@
 #include "core/transport/geometry.h"
 #include "core/transport/options.h"
 #include "core/transport/photon.h"
+#include "core/transport/walk.h"
 
 namespace weft {
 
@@ -69,7 +62,9 @@ struct EntryResult {
 // ph->d with Dot(ph->d, n) < 0, n the outward unit normal. eta = n_inside / n_outside.
 // Weighted mode: R w is reflected, (1 - R) w enters. Analog mode: a coin flip with P = R decides
 // between full reflection (entered = false, reflected = w) and entry with weight w.
-inline EntryResult EnterThroughSurface(Photon* ph, const Vec3& n, double n_outside,
+// Always inlined: an out-of-line call taking the Rng and the Photon by address would keep both in
+// memory in the caller's whole photon loop (measured: ~8 extra loads/stores per random draw).
+[[gnu::always_inline]] inline EntryResult EnterThroughSurface(Photon* ph, const Vec3& n, double n_outside,
                                        double n_inside, TransportMode mode, Rng& rng) {
   EntryResult r;
   const Vec3 wi = -ph->d;  // towards the light, on the outside
@@ -105,12 +100,118 @@ struct VirtualPhase {
 // HenyeyGreensteinPhase::SampleCosTheta (core/medium/phase.cpp), so the same bits
 // (tests/transport/tracer_test.cpp checks it).
 struct InlineHgPhase {
+  explicit InlineHgPhase(double g)
+      : g(g), a(1.0 - g), b(2.0 * g), c(2.0 * (1.0 + g * g)), a2((1.0 - g) * (1.0 - g)) {}
   double g;
+  double a, b, c, a2;  // the sampler's constants, rounded as the medium's sampler rounds them
   double operator()(double u) const {
-    const double t = 1.0 - g + 2.0 * g * u;
-    const double num = 2.0 * (1.0 + g * g) * u * (1.0 - g + g * u) - (1.0 - g) * (1.0 - g);
-    return Clamp(num / (t * t), -1.0, 1.0);
+    const double t = a + b * u;
+    const double num = c * u * (a + g * u) - a2;
+    // Clamp to [-1, 1] written as max/min (one instruction each, no branch); the same values as
+    // Clamp for every non-NaN input.
+    const double v = num / (t * t);
+    const double lo = v < -1.0 ? -1.0 : v;
+    return lo > 1.0 ? 1.0 : lo;
   }
+};
+
+// The one-band path of the walk (walk.h): the photon's weight in *ph, analog or weighted
+// transport, the sink and the counters. Per-history counts are kept here and added to the
+// counters when the photon ends.
+template <typename PhaseSampler, typename Sink>
+class SingleBandPath {
+ public:
+  SingleBandPath(Photon* ph, Sink& sink, const PhaseSampler& phase,
+                 const ziggurat_internal::Tables& exp_tables, double sigma_t, double inv_sigma_t,
+                 double albedo, double survive_p, bool analog, const TransportOptions& opt)
+      : ph_(ph), sink_(sink), phase_(phase), exp_tables_(exp_tables), sigma_t_(sigma_t),
+        inv_sigma_t_(inv_sigma_t), albedo_(albedo), survive_p_(survive_p), analog_(analog),
+        opt_(opt) {}
+
+  double FreePath(Rng& rng) const {
+    return sigma_t_ > 0 ? SampleExponential(rng, exp_tables_) * inv_sigma_t_ : HUGE_VAL;
+  }
+  template <class G>
+  bool Collide(const G&, const Vec3&, Vec3* d, Rng& rng) {
+    ++events;
+    if (analog_) {
+      if (rng.Uniform() >= albedo_) {
+        sink_.OnAbsorb(*ph_, ph_->w);
+        fate = Fate::kAbsorbed;
+        return false;
+      }
+    } else {
+      const double absorbed = ph_->w * (1.0 - albedo_);
+      if (absorbed > 0) sink_.OnAbsorb(*ph_, absorbed);
+      ph_->w -= absorbed;
+      if (ph_->w < opt_.roulette_threshold) {
+        if (rng.Uniform() < survive_p_) {
+          sink_.OnRoulette(*ph_, ph_->w * (opt_.roulette_boost - 1.0));
+          ph_->w *= opt_.roulette_boost;
+          ++roulette_survivals;
+        } else {
+          sink_.OnRoulette(*ph_, -ph_->w);
+          ++roulette_kills;
+          fate = Fate::kRouletteKilled;
+          return false;
+        }
+      }
+    }
+    if (ph_->n_scatter >= opt_.max_scatterings) {
+      ++scatter_cap_stops;
+      sink_.OnDiscard(*ph_, Fate::kScatterCap);
+      fate = Fate::kScatterCap;
+      return false;
+    }
+    const double mu = phase_(rng.Uniform());
+    const CosSin phi = SampleAzimuth(rng);
+    *d = RotateDirection(*d, mu, phi.c, phi.s);
+    ++ph_->n_scatter;
+    return true;
+  }
+  void OnWall(double) { ++hits; }
+  void Exit(const Vec3&, const Vec3&, const BoundaryHit& hit, const Vec3& wo) {
+    sink_.OnExit(*ph_, wo, hit);
+    fate = Fate::kExited;
+  }
+  bool OnReflect(Rng&) {
+    ++reflections;
+    return true;
+  }
+  void End(Fate why) {
+    if (why == Fate::kStepCap) ++step_cap_hits;
+    if (why == Fate::kLost) ++lost;
+    sink_.OnDiscard(*ph_, why);
+    fate = why;
+  }
+
+  // Adds this history's counts to *c.
+  void Flush(TransportCounters* c) const {
+    c->events += events;
+    c->scatterings += static_cast<uint64_t>(ph_->n_scatter - n_scatter0_);
+    c->boundary_hits += hits;
+    c->internal_reflections += reflections;
+    c->roulette_kills += roulette_kills;
+    c->roulette_survivals += roulette_survivals;
+    c->step_cap_hits += step_cap_hits;
+    c->lost += lost;
+    c->scatter_cap_stops += scatter_cap_stops;
+    c->CountEnd(ph_->n_scatter);
+  }
+
+  Fate fate = Fate::kExited;
+  uint64_t events = 0, hits = 0, reflections = 0, roulette_kills = 0, roulette_survivals = 0,
+           step_cap_hits = 0, lost = 0, scatter_cap_stops = 0;
+
+ private:
+  Photon* ph_;
+  Sink& sink_;
+  const PhaseSampler& phase_;
+  const ziggurat_internal::Tables& exp_tables_;
+  const double sigma_t_, inv_sigma_t_, albedo_, survive_p_;
+  const bool analog_;
+  const TransportOptions& opt_;
+  const int n_scatter0_ = ph_->n_scatter;
 };
 
 // A tracer bound to one geometry, medium, phase sampler and options, with the per-medium
@@ -131,108 +232,17 @@ class Tracer {
         inv_sigma_t_(sigma_t_ > 0 ? 1.0 / sigma_t_ : 0.0),
         albedo_(medium.albedo()),
         survive_p_(1.0 / opt.roulette_boost),
-        n_in_(geometry.n_inside()),
         analog_(opt.mode == TransportMode::kAnalog) {}
 
-  // Traces *ph inside the medium until it ends; returns why. See the file comment.
+  // Traces *ph inside the medium until it ends (the walk of walk.h with a SingleBandPath);
+  // returns why. See the file comment.
   template <typename Sink>
   Fate Trace(Photon* ph, Rng& rng, Sink& sink, TransportCounters* counters) const {
-    uint64_t events = 0, scatterings = 0, hits = 0, reflections = 0;
-    auto finish = [&](Fate fate) {
-      counters->events += events;
-      counters->scatterings += scatterings;
-      counters->boundary_hits += hits;
-      counters->internal_reflections += reflections;
-      counters->CountEnd(ph->n_scatter);
-      return fate;
-    };
-    for (int64_t step = 0;; ++step) {
-      if (step >= opt_.max_steps) {
-        ++counters->step_cap_hits;
-        sink.OnDiscard(*ph, Fate::kStepCap);
-        return finish(Fate::kStepCap);
-      }
-      // The free path ends inside (the medium is convex, so the whole path is inside) or, when
-      // the end point is outside, the wall decides: only then is Exit solved. The second test
-      // keeps the exact s < t semantics where rounding makes Contains ambiguous (a photon on the
-      // wall with a path shorter than the wall's rounding).
-      const double s = sigma_t_ > 0 ? SampleExponential(rng, exp_tables_) * inv_sigma_t_
-                                    : std::numeric_limits<double>::infinity();
-      const Vec3 q = ph->p + ph->d * s;
-      BoundaryHit hit;
-      bool interacts = sigma_t_ > 0 && geometry_.Contains(q);
-      if (!interacts) {
-        hit = geometry_.Exit(ph->p, ph->d);
-        interacts = s < hit.t;
-      }
-      if (interacts) {
-        // Interaction at q.
-        ph->p = q;
-        ++events;
-        if (analog_) {
-          if (rng.Uniform() >= albedo_) {
-            sink.OnAbsorb(*ph, ph->w);
-            return finish(Fate::kAbsorbed);
-          }
-        } else {
-          const double absorbed = ph->w * (1.0 - albedo_);
-          if (absorbed > 0) sink.OnAbsorb(*ph, absorbed);
-          ph->w -= absorbed;
-          if (ph->w < opt_.roulette_threshold) {
-            if (rng.Uniform() < survive_p_) {
-              sink.OnRoulette(*ph, ph->w * (opt_.roulette_boost - 1.0));
-              ph->w *= opt_.roulette_boost;
-              ++counters->roulette_survivals;
-            } else {
-              sink.OnRoulette(*ph, -ph->w);
-              ++counters->roulette_kills;
-              return finish(Fate::kRouletteKilled);
-            }
-          }
-        }
-        if (ph->n_scatter >= opt_.max_scatterings) {
-          ++counters->scatter_cap_stops;
-          sink.OnDiscard(*ph, Fate::kScatterCap);
-          return finish(Fate::kScatterCap);
-        }
-        const double mu = phase_(rng.Uniform());
-        const CosSin phi = SampleAzimuth(rng);
-        ph->d = RotateDirection(ph->d, mu, phi.c, phi.s);
-        ++ph->n_scatter;
-        ++scatterings;
-        continue;
-      }
-      if (!std::isfinite(hit.t)) {
-        // No wall ahead and no interaction: only possible in a clear medium.
-        ++counters->lost;
-        sink.OnDiscard(*ph, Fate::kLost);
-        return finish(Fate::kLost);
-      }
-      // At the wall.
-      ph->p = geometry_.Snap(ph->p + ph->d * hit.t, hit);
-      ++hits;
-      const double cos_i = Dot(ph->d, hit.n);  // >= 0 up to rounding
-      if (hit.n_outside == n_in_ && cos_i > 0) {
-        // Matched index: no reflection, no bending (R = 0 exactly).
-        sink.OnExit(*ph, ph->d, hit);
-        return finish(Fate::kExited);
-      }
-      const double eta = hit.n_outside / n_in_;
-      Vec3 wo;
-      // Refract(-d, -n): incident side is the inside, whose normal is -n.
-      const bool can_refract = cos_i > 0 && Refract(-ph->d, -hit.n, eta, &wo);
-      if (can_refract) {
-        const double fr = FresnelDielectric(cos_i, eta);
-        if (!(rng.Uniform() < fr)) {
-          sink.OnExit(*ph, wo, hit);
-          return finish(Fate::kExited);
-        }
-      }
-      // Reflect back inside: remove twice the outward component (if rounding made it negative the
-      // photon already heads inwards and is left alone).
-      if (cos_i > 0) ph->d -= hit.n * (2.0 * cos_i);
-      ++reflections;
-    }
+    SingleBandPath<PhaseSampler, Sink> path(ph, sink, phase_, exp_tables_, sigma_t_,
+                                            inv_sigma_t_, albedo_, survive_p_, analog_, opt_);
+    Walk(geometry_, path, ph->p, ph->d, rng, opt_.max_steps);
+    path.Flush(counters);
+    return path.fate;
   }
 
  private:
@@ -240,7 +250,7 @@ class Tracer {
   const PhaseSampler phase_;
   const TransportOptions opt_;
   const ziggurat_internal::Tables& exp_tables_;
-  double sigma_t_, inv_sigma_t_, albedo_, survive_p_, n_in_;
+  double sigma_t_, inv_sigma_t_, albedo_, survive_p_;
   bool analog_;
 };
 

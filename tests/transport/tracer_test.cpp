@@ -222,6 +222,35 @@ TEST(Runner, OneAndTwoThreadsGiveIdenticalBits) {
   EXPECT_NE(one->tally.r_diffuse.sum, other_seed->tally.r_diffuse.sum);
 }
 
+TEST(SlabTally, DerivedTotalsAreThePerPhotonSums) {
+  // r_total and t_total are derived from the parts (one exit per history, and the cross term
+  // r_specular * r_diffuse). A one-photon run's moments are that photon's values, so sum_sq of
+  // the total must be the square of the total: checked over many seeds, for diffuse incidence in
+  // weighted mode (r_specular differs per photon and enters with the rest) and analog mode.
+  for (TransportMode mode : {TransportMode::kWeighted, TransportMode::kAnalog}) {
+    SlabSpec s = Spec(1.4, 0.5, 5, 0.9, 0.5, 1, mode);
+    s.incidence = Incidence::kDiffuse;
+    int top_and_specular = 0;
+    for (uint64_t seed = 1; seed <= 300; ++seed) {
+      s.seed = seed;
+      const auto r = RunSlab(s);
+      ASSERT_TRUE(r.ok());
+      const SlabTally& t = r->tally;
+      const double rt = t.r_specular.sum + t.r_diffuse.sum;
+      const double tt = t.t_unscattered.sum + t.t_diffuse.sum;
+      EXPECT_EQ(t.r_total.sum, rt);
+      EXPECT_NEAR(t.r_total.sum_sq, rt * rt, 1e-15) << "seed " << seed;
+      EXPECT_EQ(t.t_total.sum, tt);
+      EXPECT_NEAR(t.t_total.sum_sq, tt * tt, 1e-15) << "seed " << seed;
+      top_and_specular += t.r_specular.sum > 0 && t.r_diffuse.sum > 0;
+    }
+    // The cross term was exercised (weighted mode: every photon has a specular part).
+    if (mode == TransportMode::kWeighted) {
+      EXPECT_GT(top_and_specular, 5);
+    }
+  }
+}
+
 TEST(Runner, CancelStopsBetweenBatches) {
   std::atomic<bool> cancel{true};
   RunOptions opt;
