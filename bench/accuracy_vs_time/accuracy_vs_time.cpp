@@ -5,11 +5,12 @@
 //     resolution (the thread table under it is computed once and shared by every point),
 // on 1 and 2 threads, and for every point records the wall time and the error against a
 // high-accuracy reference of the SAME grid (4x the largest point's budget, independent seed):
-//   err_table = sqrt(max(0, E_diff^2 - E_ref^2)), E_diff^2 = sum w ((f - f_ref) / f_ref)^2,
-//               w = f_ref Omega_perp / sum f_ref Omega_perp (the energy weights of docs/thread.md),
-//               E_ref = the reference's own energy-weighted error (its noise, removed in quadrature);
+//   err_table = sqrt(max(0, D^2 - D_ref^2)), D^2 = sum p (f - f_ref)^2 / m / sum p m,
+//               m = (f + f_ref) / 2, p = Omega_perp of the outgoing cell: the energy-weighted
+//               relative error of docs/thread.md with |f - f_ref| for se (WeightedRelDiff below);
+//               D_ref = the same sum with the reference's se (its noise, removed in quadrature);
 //   err_R, err_T: the same for the hemispherical reflectance and transmittance (thread: per
-//               inclination bin and band; fabric: per incident cell and band), weights R_ref, T_ref.
+//               inclination bin and band; fabric: per incident cell and band), p = 1.
 // It fits error = C / sqrt(seconds) per (case, resolution, threads) and writes
 //   OUT/accuracy_vs_time.csv, OUT/fits.csv, OUT/predictions.csv, OUT/accuracy_vs_time.png.
 // Predictions: per thread resolution, a pilot (core/accuracy/pilot.h, 2 s, 2 threads) predicts
@@ -53,6 +54,8 @@ struct Options {
   std::vector<double> bands = {450, 550, 650};
   std::vector<int> threads = {1, 2};
   bool thread_case = true, fabric_case = true, predictions = true;
+  std::string refit;  // CSV of an earlier run: only redo the fits and the plot
+  bool sweep = true;  // false (--predictions-only): the thread predictions alone
 };
 
 std::string ReadFile(const std::string& path) {
@@ -85,27 +88,38 @@ double LoadAverage() {
   return l;
 }
 
-// Energy-weighted relative difference: sqrt(sum w ((f - r) / r)^2), w = r p / sum r p, over the
-// entries with r > 0; p[entry / per_weight] is the weight factor (projected solid angle).
+// Energy-weighted relative difference of f from a reference r, both estimates:
+//   D^2 = sum p (f - r)^2 / m / sum p m,   m = (f + r) / 2,
+// over the entries with m > 0 (p[entry / per_weight]: the projected solid angle). For r exact
+// this is docs/thread.md's energy-weighted error with |f - r| in place of se (weights f p / sum f p,
+// to first order); the mean m keeps cells that only one of the two runs reached bounded.
+// With se_f, se_r given, the expected D^2 of two independent runs is the same sum with
+// se_f^2 + se_r^2 in place of (f - r)^2; RefNoise gives the se_r part, removed in quadrature.
 double WeightedRelDiff(const std::vector<double>& f, const std::vector<double>& r, const std::vector<double>& p,
                        size_t per_weight) {
   double num = 0, den = 0;
   for (size_t i = 0; i < r.size(); ++i) {
-    if (!(r[i] > 0)) continue;
-    const double w = r[i] * p[i / per_weight];
-    num += w * Sqr((f[i] - r[i]) / r[i]);
-    den += w;
+    const double m = 0.5 * (f[i] + r[i]);
+    if (!(m > 0)) continue;
+    num += p[i / per_weight] * Sqr(f[i] - r[i]) / m;
+    den += p[i / per_weight] * m;
   }
   return den > 0 ? std::sqrt(num / den) : 0.0;
 }
-// The same average of (se / r)^2: the energy-weighted relative standard error of r itself.
-double WeightedRelSe(const std::vector<double>& se, const std::vector<double>& r, const std::vector<double>& p,
-                     size_t per_weight) {
-  std::vector<double> shifted(r.size());
-  for (size_t i = 0; i < r.size(); ++i) shifted[i] = r[i] + se[i];
-  return WeightedRelDiff(shifted, r, p, per_weight);
+double RefNoise(const std::vector<double>& f, const std::vector<double>& r, const std::vector<double>& se_r,
+                const std::vector<double>& p, size_t per_weight) {
+  double num = 0, den = 0;
+  for (size_t i = 0; i < r.size(); ++i) {
+    const double m = 0.5 * (f[i] + r[i]);
+    if (!(m > 0)) continue;
+    num += p[i / per_weight] * Sqr(se_r[i]) / m;
+    den += p[i / per_weight] * m;
+  }
+  return den > 0 ? std::sqrt(num / den) : 0.0;
 }
-double NoiseRemoved(double diff, double ref_noise) { return std::sqrt(std::max(0.0, diff * diff - ref_noise * ref_noise)); }
+double NoiseRemoved(double diff, double ref_noise) {
+  return std::sqrt(std::max(0.0, diff * diff - ref_noise * ref_noise));
+}
 
 // What a point of the sweep gives.
 struct Quantities {
@@ -129,11 +143,11 @@ struct Errors {
 };
 Errors Compare(const Quantities& q, const Quantities& ref) {
   Errors e;
-  e.ref_noise = WeightedRelSe(ref.table_se, ref.table, ref.weight, ref.bands);
+  e.ref_noise = RefNoise(q.table, ref.table, ref.table_se, ref.weight, ref.bands);
   e.table = NoiseRemoved(WeightedRelDiff(q.table, ref.table, ref.weight, ref.bands), e.ref_noise);
   const std::vector<double> ones(ref.R.size(), 1.0);
-  e.R = NoiseRemoved(WeightedRelDiff(q.R, ref.R, ones, 1), WeightedRelSe(ref.R_se, ref.R, ones, 1));
-  e.T = NoiseRemoved(WeightedRelDiff(q.T, ref.T, ones, 1), WeightedRelSe(ref.T_se, ref.T, ones, 1));
+  e.R = NoiseRemoved(WeightedRelDiff(q.R, ref.R, ones, 1), RefNoise(q.R, ref.R, ref.R_se, ones, 1));
+  e.T = NoiseRemoved(WeightedRelDiff(q.T, ref.T, ones, 1), RefNoise(q.T, ref.T, ref.T_se, ones, 1));
   return e;
 }
 
@@ -294,24 +308,32 @@ struct FitRow {
   std::string kase;
   double res;
   int threads;
-  double c_time, exponent, s5, s1;
+  double c_time, exponent, s5, s1;  // wall time: error = c_time / sqrt(seconds)
+  double c_cpu, cpu5, cpu1;         // the same against the process's CPU seconds
 };
 
 std::vector<FitRow> Fits(const std::vector<Row>& rows) {
-  std::map<std::tuple<std::string, double, int>, std::pair<std::vector<double>, std::vector<double>>> groups;
+  struct Group {
+    std::vector<double> wall, cpu, err;
+  };
+  std::map<std::tuple<std::string, double, int>, Group> groups;
   for (const Row& r : rows) {
     auto& g = groups[{r.kase, r.res, r.threads}];
-    g.first.push_back(r.seconds);
-    g.second.push_back(r.err_table);
+    g.wall.push_back(r.seconds);
+    g.cpu.push_back(r.cpu_seconds);
+    g.err.push_back(r.err_table);
   }
   std::vector<FitRow> out;
-  for (const auto& [key, xy] : groups) {
-    auto c = accuracy::FitInverseSqrt(xy.first, xy.second);
-    auto p = accuracy::FitPowerLaw(xy.first, xy.second);
-    if (!c.ok()) continue;
-    FitRow f{std::get<0>(key), std::get<1>(key), std::get<2>(key), *c, p.ok() ? p->exponent : NAN, 0, 0};
+  for (const auto& [key, g] : groups) {
+    auto c = accuracy::FitInverseSqrt(g.wall, g.err);
+    auto cc = accuracy::FitInverseSqrt(g.cpu, g.err);
+    auto p = accuracy::FitPowerLaw(g.wall, g.err);
+    if (!c.ok() || !cc.ok()) continue;
+    FitRow f{std::get<0>(key), std::get<1>(key), std::get<2>(key), *c, p.ok() ? p->exponent : NAN, 0, 0, *cc, 0, 0};
     f.s5 = Sqr(*c / 0.05);
     f.s1 = Sqr(*c / 0.01);
+    f.cpu5 = Sqr(*cc / 0.05);
+    f.cpu1 = Sqr(*cc / 0.01);
     out.push_back(f);
   }
   return out;
@@ -320,49 +342,79 @@ std::vector<FitRow> Fits(const std::vector<Row>& rows) {
 void WritePlot(const std::vector<Row>& rows, const std::vector<FitRow>& fits, const std::string& path) {
   plot::Figure fig;
   fig.width = 1600;
-  fig.height = 760;
+  fig.height = 1400;
   fig.cols = 2;
-  fig.title = "Error against wall time (energy-weighted, vs a reference of the same grid)";
-  for (const char* kase : {"thread", "fabric"}) {
-    plot::Panel p;
-    p.title = std::string(kase == std::string("thread") ? "thread (cotton example, 3 bands)"
-                                                         : "fabric (red cotton plain weave, 3 bands)");
-    p.x.title = "wall time (s)";
-    p.x.log = true;
-    p.y.title = "relative error";
-    p.y.log = true;
-    int i = 0;
-    for (const FitRow& f : fits) {
-      if (f.kase != kase) continue;
-      plot::Series s, line;
-      s.label = std::to_string(static_cast<int>(f.res)) + "° " + std::to_string(f.threads) + " thr";
-      s.marker = plot::Marker::kCircle;
-      s.line = false;
-      s.auto_color = line.auto_color = false;
-      s.color = line.color = plot::PaletteColor(i);
-      if (f.threads > 1) s.marker = plot::Marker::kSquare;
-      double lo = 1e300, hi = 0;
-      for (const Row& r : rows)
-        if (r.kase == kase && r.res == f.res && r.threads == f.threads && r.err_table > 0) {
-          s.x.push_back(r.seconds);
-          s.y.push_back(r.err_table);
-          lo = std::min(lo, r.seconds);
-          hi = std::max(hi, r.seconds);
+  fig.rows = 2;
+  fig.title = "Energy-weighted error vs a reference of the same grid, against time";
+  for (const bool cpu : {false, true}) {
+    for (const char* kase : {"thread", "fabric"}) {
+      plot::Panel p;
+      p.title = std::string(kase == std::string("thread") ? "thread (cotton example, 3 bands)"
+                                                           : "fabric (red cotton plain weave, 3 bands)");
+      p.x.title = cpu ? "CPU time of the process (s)" : "wall time (s), shared machine";
+      p.x.log = true;
+      p.y.title = "relative error";
+      p.y.log = true;
+      int i = 0;
+      for (const FitRow& f : fits) {
+        if (f.kase != kase) continue;
+        plot::Series s, line;
+        s.label = std::to_string(static_cast<int>(f.res)) + "° " + std::to_string(f.threads) + " thr";
+        s.marker = f.threads > 1 ? plot::Marker::kSquare : plot::Marker::kCircle;
+        s.line = false;
+        s.auto_color = line.auto_color = false;
+        s.color = line.color = plot::PaletteColor(i);
+        double lo = 1e300, hi = 0;
+        for (const Row& r : rows)
+          if (r.kase == kase && r.res == f.res && r.threads == f.threads && r.err_table > 0) {
+            const double t = cpu ? r.cpu_seconds : r.seconds;
+            s.x.push_back(t);
+            s.y.push_back(r.err_table);
+            lo = std::min(lo, t);
+            hi = std::max(hi, t);
+          }
+        line.style = f.threads > 1 ? plot::LineStyle::kDashed : plot::LineStyle::kSolid;
+        const double c = cpu ? f.c_cpu : f.c_time;
+        for (double t : {lo / 2, hi * 2}) {
+          line.x.push_back(t);
+          line.y.push_back(c / std::sqrt(t));
         }
-      line.style = f.threads > 1 ? plot::LineStyle::kDashed : plot::LineStyle::kSolid;
-      for (double t : {lo / 2, hi * 2}) {
-        line.x.push_back(t);
-        line.y.push_back(f.c_time / std::sqrt(t));
+        p.series.push_back(s);
+        p.series.push_back(line);
+        ++i;
       }
-      p.series.push_back(s);
-      p.series.push_back(line);
-      ++i;
+      fig.panels.push_back(p);
     }
-    if (!p.series.empty()) fig.panels.push_back(p);
   }
-  if (fig.panels.empty()) return;
-  fig.cols = static_cast<int>(fig.panels.size());
   if (Status s = plot::WriteFigurePng(fig, path); !s.ok()) std::cerr << "plot: " << s.ToString() << "\n";
+}
+
+// Rows of an earlier run's CSV (--refit).
+std::vector<Row> ReadRows(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) Die(path + ": cannot read");
+  std::vector<Row> rows;
+  std::string line;
+  std::getline(in, line);  // header
+  while (std::getline(in, line)) {
+    std::stringstream ls(line);
+    std::string f[11];
+    for (auto& x : f) std::getline(ls, x, ',');
+    Row r;
+    r.kase = f[0];
+    r.res = std::atof(f[1].c_str());
+    r.threads = std::atoi(f[2].c_str());
+    r.budget = std::strtoull(f[3].c_str(), nullptr, 10);
+    r.seconds = std::atof(f[4].c_str());
+    r.cpu_seconds = std::atof(f[5].c_str());
+    r.self_error = std::atof(f[6].c_str());
+    r.err_table = std::atof(f[7].c_str());
+    r.err_R = std::atof(f[8].c_str());
+    r.err_T = std::atof(f[9].c_str());
+    r.ref_noise = std::atof(f[10].c_str());
+    rows.push_back(r);
+  }
+  return rows;
 }
 
 std::vector<double> ParseList(const std::string& s) {
@@ -393,9 +445,16 @@ int Main(int argc, char** argv) {
       o.thread_case = w == "thread";
       o.fabric_case = w == "fabric";
     } else if (a == "--no-predictions") o.predictions = false;
+    else if (a == "--refit") o.refit = next();
+    else if (a == "--predictions-only") {
+      o.sweep = false;
+      o.fabric_case = false;
+    }
     else {
       std::cerr << "usage: accuracy_vs_time [--out DIR] [--scale X] [--resolutions 10,15,30] [--bands 450,550,650]\n"
-                   "                        [--threads 1,2] [--only thread|fabric] [--no-predictions]\n";
+                   "                        [--threads 1,2] [--only thread|fabric]\n"
+                   "                        [--no-predictions | --predictions-only]\n"
+                   "       accuracy_vs_time --refit OUT/accuracy_vs_time.csv [--out DIR]\n";
       return 2;
     }
   }
@@ -403,6 +462,10 @@ int Main(int argc, char** argv) {
   std::filesystem::create_directories(o.out);
   std::vector<Row> rows;
   const auto start = std::chrono::steady_clock::now();
+  if (!o.refit.empty()) {
+    rows = ReadRows(o.refit);
+    o.thread_case = o.fabric_case = false;
+  }
   std::cerr << "accuracy_vs_time: load average " << LoadAverage() << " at start\n";
 
   // Photon budgets per point (thread) / rays per incident cell (fabric) at scale 1; the reference
@@ -413,23 +476,26 @@ int Main(int argc, char** argv) {
   if (o.thread_case) {
     if (o.predictions) {
       pred_csv.open(o.out + "/predictions.csv");
-      pred_csv << "resolution_deg,threads,pilot_photons,pilot_seconds,C,seconds_per_photon,setup_s,target,"
-                  "predicted_photons,actual_photons,predicted_seconds,actual_seconds,actual_error\n";
+      pred_csv << "resolution_deg,threads,pilot_photons,pilot_seconds,C,fitted_exponent,seconds_per_photon,setup_s,"
+                  "target,predicted_photons,predicted_photons_upper,actual_photons,predicted_seconds,"
+                  "predicted_seconds_upper,actual_seconds,actual_error\n";
     }
     for (double res : o.resolutions) {
       const thread::ThreadJob job = ThreadJobFor(o, res);
-      const uint64_t ref_photons = static_cast<uint64_t>(4 * photon_points.back() * o.scale);
-      std::cerr << "thread " << res << " deg: reference " << ref_photons << " photons\n";
-      const Timed ref = RunThread(job, ref_photons, 987654321, 2);
-      const Quantities qref = ThreadQuantities(ref.r);
-      for (uint64_t n0 : photon_points) {
-        const uint64_t n = static_cast<uint64_t>(n0 * o.scale);
-        for (int th : o.threads) {
-          const Timed t = RunThread(job, n, 1, th);
-          const Errors e = Compare(ThreadQuantities(t.r), qref);
-          rows.push_back({"thread", res, th, n, t.wall, t.cpu, t.r.volume_error, e.table, e.R, e.T, e.ref_noise});
-          std::fprintf(stderr, "  %llu photons, %d thr: %.2f s (cpu %.2f), self %.4f, vs ref %.4f, R %.4f, T %.4f\n",
-                       static_cast<unsigned long long>(n), th, t.wall, t.cpu, t.r.volume_error, e.table, e.R, e.T);
+      if (o.sweep) {  // the sweep against a reference (not with --predictions-only)
+        const uint64_t ref_photons = static_cast<uint64_t>(4 * photon_points.back() * o.scale);
+        std::cerr << "thread " << res << " deg: reference " << ref_photons << " photons\n";
+        const Timed ref = RunThread(job, ref_photons, 987654321, 2);
+        const Quantities qref = ThreadQuantities(ref.r);
+        for (uint64_t n0 : photon_points) {
+          const uint64_t n = static_cast<uint64_t>(n0 * o.scale);
+          for (int th : o.threads) {
+            const Timed t = RunThread(job, n, 1, th);
+            const Errors e = Compare(ThreadQuantities(t.r), qref);
+            rows.push_back({"thread", res, th, n, t.wall, t.cpu, t.r.volume_error, e.table, e.R, e.T, e.ref_noise});
+            std::fprintf(stderr, "  %llu photons, %d thr: %.2f s (cpu %.2f), self %.4f, vs ref %.4f, R %.4f, T %.4f\n",
+                         static_cast<unsigned long long>(n), th, t.wall, t.cpu, t.r.volume_error, e.table, e.R, e.T);
+          }
         }
       }
       if (o.predictions) {
@@ -447,13 +513,17 @@ int Main(int argc, char** argv) {
           const accuracy::Prediction pr = accuracy::Predict(pilot.model, target, 2);
           const Timed t = RunThread(tjob, 1ull << 40, 1, 2, target);
           char line[512];
-          std::snprintf(line, sizeof line, "%g,2,%llu,%.3f,%.6g,%.6g,%.4f,%.6f,%.0f,%llu,%.3f,%.3f,%.6f\n", res,
+          std::snprintf(line, sizeof line,
+                        "%g,2,%llu,%.3f,%.6g,%.4f,%.6g,%.4f,%.6f,%.0f,%.0f,%llu,%.3f,%.3f,%.3f,%.6f\n", res,
                         static_cast<unsigned long long>(pilot.photons), pilot.seconds, pilot.model.error_constant,
-                        pilot.model.seconds_per_photon, pilot.model.setup_s, target, pr.photons,
-                        static_cast<unsigned long long>(t.r.photons_launched), pr.seconds, t.wall, t.r.volume_error);
+                        pilot.model.fitted_exponent, pilot.model.seconds_per_photon, pilot.model.setup_s, target,
+                        pr.photons, pr.photons_upper, static_cast<unsigned long long>(t.r.photons_launched),
+                        pr.seconds, pr.seconds_upper, t.wall, t.r.volume_error);
           pred_csv << line << std::flush;
-          std::fprintf(stderr, "  target %.4f: predicted %.0f photons %.2f s, actual %llu photons %.2f s\n", target,
-                       pr.photons, pr.seconds, static_cast<unsigned long long>(t.r.photons_launched), t.wall);
+          std::fprintf(stderr,
+                       "  target %.4f: predicted %.0f (upper %.0f) photons %.2f s, actual %llu photons %.2f s\n", target,
+                       pr.photons, pr.photons_upper, pr.seconds,
+                       static_cast<unsigned long long>(t.r.photons_launched), t.wall);
         }
       }
       WriteRows(rows, o.out + "/accuracy_vs_time.csv");
@@ -485,22 +555,26 @@ int Main(int argc, char** argv) {
       WriteRows(rows, o.out + "/accuracy_vs_time.csv");
     }
   }
-  WriteRows(rows, o.out + "/accuracy_vs_time.csv");
+  if (!o.sweep) return 0;
+  if (o.refit.empty()) WriteRows(rows, o.out + "/accuracy_vs_time.csv");
   const std::vector<FitRow> fits = Fits(rows);
   {
     std::ofstream f(o.out + "/fits.csv");
-    f << "case,resolution_deg,threads,C_seconds,fitted_exponent,seconds_at_5pct,seconds_at_1pct\n";
+    f << "case,resolution_deg,threads,C_seconds,fitted_exponent,seconds_at_5pct,seconds_at_1pct,C_cpu_seconds,"
+         "cpu_seconds_at_5pct,cpu_seconds_at_1pct\n";
     for (const FitRow& r : fits) {
       char line[256];
-      std::snprintf(line, sizeof line, "%s,%g,%d,%.6g,%.4f,%.4g,%.4g\n", r.kase.c_str(), r.res, r.threads, r.c_time,
-                    r.exponent, r.s5, r.s1);
+      std::snprintf(line, sizeof line, "%s,%g,%d,%.6g,%.4f,%.4g,%.4g,%.6g,%.4g,%.4g\n", r.kase.c_str(), r.res,
+                    r.threads, r.c_time, r.exponent, r.s5, r.s1, r.c_cpu, r.cpu5, r.cpu1);
       f << line;
-      std::printf("%-6s %4g deg %d thr: error = %.4f / sqrt(t/s)  (log-log slope %.3f); 5 %%: %.4g s, 1 %%: %.4g s\n",
-                  r.kase.c_str(), r.res, r.threads, r.c_time, r.exponent, r.s5, r.s1);
+      std::printf("%-6s %4g deg %d thr: error = %.4f / sqrt(wall s) (log-log slope %.3f): 5 %% %.4g s, 1 %% %.4g s;"
+                  " = %.4f / sqrt(CPU s): 5 %% %.4g CPU s, 1 %% %.4g CPU s\n",
+                  r.kase.c_str(), r.res, r.threads, r.c_time, r.exponent, r.s5, r.s1, r.c_cpu, r.cpu5, r.cpu1);
     }
   }
   WritePlot(rows, fits, o.out + "/accuracy_vs_time.png");
-  std::printf("wrote %s/{accuracy_vs_time.csv,fits.csv,predictions.csv,accuracy_vs_time.png} in %.0f s; load average %.2f\n",
+  std::printf("wrote %s/{accuracy_vs_time.csv,fits.csv,predictions.csv,accuracy_vs_time.png} in %.0f s; "
+              "load average %.2f\n",
               o.out.c_str(), std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count(),
               LoadAverage());
   return 0;
