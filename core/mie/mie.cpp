@@ -192,8 +192,8 @@ struct SeriesSums {
 // a_n = P_a / (P_a + i Q_a) and b_n likewise, with P = u psi_n - psi_{n-1} (passed in, possibly
 // in its rearranged form) and Q = u eta_n - eta_{n-1}; adds them to `sums` (and to `out` if not
 // null). Returns true when the series may stop. Forced inline: it is the body of both loops.
-[[gnu::always_inline]] inline bool AddTerm(int n, Complex ua, Complex ub, Complex pa, Complex pb, double eta, double eta_prev,
-                    int n_w, SeriesSums* sums, MieCoefficients* out) {
+[[gnu::always_inline]] inline bool AddTerm(int n, Complex ua, Complex ub, Complex pa, Complex pb, double eta,
+                                           double eta_prev, int n_w, SeriesSums* sums, MieCoefficients* out) {
   const Complex qa = ua * eta - eta_prev, qb = ub * eta - eta_prev;
   const Complex den_a(pa.real() - qa.imag(), pa.imag() + qa.real());
   const Complex den_b(pb.real() - qb.imag(), pb.imag() + qb.real());
@@ -370,7 +370,8 @@ MieResult Series(Complex m, double x, MieCoefficients* out) {
     out->a.reserve(n_max);
     out->b.reserve(n_max);
   }
-  const MieResult r = UseUpward(m, x) ? UpwardSeries(m, x, n_w, n_max, out) : DownwardSeries(m, x, n_w, n_max, out);
+  const MieResult r =
+      UseUpward(m, x) ? UpwardSeries(m, x, n_w, n_max, out) : DownwardSeries(m, x, n_w, n_max, out);
   if (out != nullptr) out->result = r;
   return r;
 }

@@ -53,8 +53,17 @@ void MieCoefficients::AddPhase(const double* mus, size_t count, double weight, d
   AddPhaseMixture({this}, {weight}, mus, count, values);
 }
 
-void AddPhaseMixture(const std::vector<const MieCoefficients*>& parts, const std::vector<double>& weights,
-                     const double* mus, size_t count, double* values) {
+// On x86-64 also compiled for AVX2 (4 angles per vector instead of 2; the clone is chosen at load
+// time). Each lane does the same IEEE operations in the same order (no FMA: AVX2 does not imply
+// it, and contraction is off), so both clones give bit-identical results.
+#if defined(__x86_64__)
+#define WEFT_MIE_VECTOR_CLONES [[gnu::target_clones("avx2", "default")]]
+#else
+#define WEFT_MIE_VECTOR_CLONES
+#endif
+WEFT_MIE_VECTOR_CLONES void AddPhaseMixture(const std::vector<const MieCoefficients*>& parts,
+                                            const std::vector<double>& weights, const double* mus,
+                                            size_t count, double* values) {
   // The same p(mu) as Phase(), through S+ = S1 + S2 = sum f_n (a_n + b_n)(pi_n + tau_n) and
   // S- = S1 - S2 = sum f_n (a_n - b_n)(pi_n - tau_n), f_n = (2n+1)/(n(n+1)) (Wiscombe 1980):
   // |S1|^2 + |S2|^2 = (|S+|^2 + |S-|^2) / 2. Per block of angles, pi_n +- tau_n are formed once
