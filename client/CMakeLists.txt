@@ -20,9 +20,11 @@ if(TARGET weft_spec)
   list(APPEND core_libs weft_spec)
 endif()
 target_link_libraries(weft_cli_lib PUBLIC ${core_libs} weft_proto weft_client)
+# `weft run` of a fabric job runs its thread jobs with weftd's runner (one code path, equal bytes).
+target_link_libraries(weft_cli_lib PUBLIC weft_runner)
 add_executable(weft cli/main.cpp)
 # Whole-archive so the self-registering commands are linked in.
-target_link_libraries(weft PRIVATE -Wl,--whole-archive weft_cli_lib -Wl,--no-whole-archive ${core_libs} weft_proto weft_client)
+target_link_libraries(weft PRIVATE -Wl,--whole-archive weft_cli_lib -Wl,--no-whole-archive ${core_libs} weft_proto weft_client weft_runner)
 
 # The renderer example (examples/render_scene) builds with the client library.
 add_subdirectory(${PROJECT_SOURCE_DIR}/examples/render_scene ${PROJECT_BINARY_DIR}/examples/render_scene)

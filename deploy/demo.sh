@@ -1,12 +1,14 @@
 #!/usr/bin/env bash
 # The main job: installs, builds, and runs the demo end to end on this machine:
 #   1. the optics core from the CLI (Mie, a medium, the validation slab);
-#   2. weftd on loopback with a fresh data directory; the example thread and fabric jobs submitted
-#      through the CLI with live progress; results downloaded; one job resubmitted to show the
-#      cache answering at once; the server stopped;
-#   3. a render of the fabric result.
-# Fabric jobs run in-process for now (the server takes thread jobs; fabric jobs join it later).
-# Outputs go to runs/demo/ (printed at the end). WEFT_DEMO_PHOTONS sets the thread photon budget.
+#   2. weftd on loopback with a fresh data directory; the example thread job and the example fabric
+#      job submitted through the CLI with live progress (the fabric's thread is the same spec as the
+#      thread job, so weftd takes it from its cache); results downloaded; the fabric job resubmitted
+#      to show the cache answering at once; the renderer example asking weftd for the fabric BSDF
+#      (a cache hit) and rendering a scene with Embree; the server stopped;
+#   3. pictures of the fabric BSDF, and its plots from a quick in-process preview run.
+# Outputs go to runs/demo/ (printed at the end). Budgets: WEFT_DEMO_PHOTONS (thread photons, both
+# jobs), WEFT_DEMO_RAYS (fabric rays per incident cell), WEFT_DEMO_PREVIEW_PHOTONS (the preview).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash deploy/install-deps.sh
@@ -18,6 +20,8 @@ WEFT=$BIN/client/weft
 WEFTD=$BIN/server/weftd/weftd
 OUT=runs/demo
 PHOTONS=${WEFT_DEMO_PHOTONS:-400000}
+RAYS=${WEFT_DEMO_RAYS:-2000}
+PREVIEW_PHOTONS=${WEFT_DEMO_PREVIEW_PHOTONS:-20000}
 rm -rf "$OUT"
 mkdir -p "$OUT"
 
@@ -50,17 +54,33 @@ step "Download the thread result" $WEFT get "$THREAD_JOB" -o "$OUT/cotton-thread
 step "Download its summary" $WEFT get "$THREAD_JOB" --blob summary -o "$OUT/cotton-thread-summary.json"
 step "Resubmit the same spec: the cache answers at once, no photons traced" \
   $WEFT submit examples/cotton-thread.json --photons "$PHOTONS" --wait --request-id demo-thread-again
+
+printf '\n== Submit the red cotton plain weave (its thread = the job above: taken from the cache)\n'
+printf '$ weft submit examples/fabric-red-cotton.json --photons %s --rays %s --follow\n' "$PHOTONS" "$RAYS"
+SUMMARY=$($WEFT submit examples/fabric-red-cotton.json --photons "$PHOTONS" --rays "$RAYS" --follow \
+  --request-id demo-fabric)
+echo "$SUMMARY"
+FABRIC_JOB=${SUMMARY%% *}
+step "Download the fabric BSDF (reflection + transmission, fabric frame)" \
+  $WEFT get "$FABRIC_JOB" -o "$OUT/fabric-red-cotton.exr"
+step "Download its summary (R, T, A per incident direction and band)" \
+  $WEFT get "$FABRIC_JOB" --blob summary -o "$OUT/fabric-red-cotton-summary.json"
+step "Resubmit the fabric job: the cache answers at once" \
+  $WEFT submit examples/fabric-red-cotton.json --photons "$PHOTONS" --rays "$RAYS" --wait --request-id demo-fabric-again
+step "A renderer asks weftd for the fabric BSDF (cache hit) and renders a seat with Embree" \
+  $BIN/examples/render_scene/weft_render_example --spec examples/fabric-red-cotton.json --photons "$PHOTONS" \
+  --rays "$RAYS" --server "$WEFT_SERVER" --out "$OUT/render-scene"
 step "Cache statistics" $WEFT cache stats
-step "Jobs on the server" $WEFT ls
+step "Jobs on the server (the fabric job's thread came from the cache: no child job)" $WEFT ls
 
 printf '\n== Stopping weftd\n'
 kill -TERM $WEFTD_PID; wait $WEFTD_PID || true
 trap - EXIT
 
-step "A fabric BSDF in-process: red cotton plain weave (Monte Carlo over the weave)" \
-  $WEFT run examples/fabric-red-cotton.json --out "$OUT/fabric"
-step "Pictures of the fabric lit from the front and from behind" \
-  $WEFT render "$OUT/fabric/brdf.exr" --out "$OUT/render"
+step "Pictures of the fabric from the server, lit from the front and from behind" \
+  $WEFT render "$OUT/fabric-red-cotton.exr" --out "$OUT/render"
+step "Plots: a quick in-process preview of the same fabric job (small budget: noisy)" \
+  $WEFT run examples/fabric-red-cotton.json --photons "$PREVIEW_PHOTONS" --rays 200 --out "$OUT/fabric-preview"
 
 printf '\nDone. Results:\n'
 find "$OUT" -type f \( -name '*.exr' -o -name '*.png' -o -name '*.json' \) -not -path "*/weftd-data/*" | sort | sed 's/^/  /'

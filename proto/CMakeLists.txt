@@ -1,6 +1,6 @@
 # One proto library (weft_proto), linked by the server, the client library and the CLI.
 # Every proto/weft/v1/*.proto is compiled; services also get gRPC stubs.
-file(GLOB WEFT_PROTOS ${CMAKE_CURRENT_SOURCE_DIR}/weft/v1/*.proto)
+file(GLOB WEFT_PROTOS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/weft/v1/*.proto)
 list(SORT WEFT_PROTOS)
 set(gen_dir ${PROJECT_BINARY_DIR}/gen)
 file(MAKE_DIRECTORY ${gen_dir})

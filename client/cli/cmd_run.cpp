@@ -21,6 +21,7 @@
 
 #include "client/cli/command.h"
 #include "client/cli/run_fabric.h"
+#include "core/accuracy/thread_eta.h"
 #include "core/base/math.h"
 #include "core/io/brdf_figures.h"
 #include "core/io/exr_brdf.h"
@@ -28,6 +29,7 @@
 #include "core/optics/cook_torrance.h"
 #include "core/thread/thread_job.h"
 #include "proto/convert/fabric_convert.h"
+#include "proto/convert/job_convert.h"
 #include "proto/convert/thread_convert.h"
 
 namespace weft::cli {
@@ -148,10 +150,14 @@ int RunJob(const Args& args) {
   if (!in) return BadInput(kName, spec_path + ": cannot read the job file");
   std::stringstream buf;
   buf << in.rdbuf();
-  // Fabric jobs (a top-level "geometry"): client/cli/run_fabric.cpp (owner: fabric).
-  if (convert::LooksLikeFabricJob(buf.str())) return RunFabricJob(args, buf.str(), spec_path);
-  auto spec = convert::ParseJobSpecJson(buf.str());
+  // A thread job, or a fabric job (a bare FabricJobSpec with a top-level "geometry", or a JobSpec
+  // with "fabric"): client/cli/run_fabric.cpp.
+  auto spec = convert::ParseAnyJobSpecJson(buf.str());
   if (!spec.ok()) return BadInput(kName, spec_path + ": " + spec.status().message());
+  if (spec->has_fabric()) {
+    if (Status s = convert::ValidateFabricJobSpecFields(*spec); !s.ok()) return BadInput(kName, spec_path + ": " + s.message());
+    return RunFabricJob(args, spec->fabric(), spec_path);
+  }
   if (args.Has("photons")) {
     const auto n = args.GetInt("photons");
     if (!n) return kExitBadInput;
@@ -170,7 +176,11 @@ int RunJob(const Args& args) {
   }
   job.threads = threads;
   ProgressPrinter printer(isatty(2));
-  job.progress = [&printer](const thread::ThreadProgress& p) { printer(p); };
+  job.progress = [&printer, acc = job.accuracy](const thread::ThreadProgress& p) {
+    thread::ThreadProgress q = p;
+    q.eta_s = accuracy::ThreadJobEta(p, acc);  // core/accuracy's model (docs/accuracy.md)
+    printer(q);
+  };
 
   std::cerr << "weft run: " << job.model.ToString() << ", " << job.grid.incident_bins() << " x "
             << job.grid.outgoing_bins() << " cells, estimator " << thread::EstimatorName(job.estimator) << ", "
@@ -235,12 +245,14 @@ int RunJob(const Args& args) {
 Command MakeRunCommand() {
   Command c;
   c.name = kName;
-  c.summary = "run a thread job in-process: BRDF table (EXR), summary.json, validation.png";
-  c.usage = "weft run SPEC.json --out DIR [--threads N] [--photons N]";
+  c.summary = "run a thread or fabric job in-process: BRDF table (EXR), summary.json, figures";
+  c.usage = "weft run SPEC.json --out DIR [--threads N] [--photons N] [--rays N]";
   c.flags = {{"out", true, "output directory (created if missing)", ""},
              {"threads", true, "worker threads (results do not depend on it)", "all cores"},
              {"photons", true, "photon budget, overrides accuracy.photons of the spec", ""},
-             {"rays", true, "fabric jobs: rays per incident cell, overrides rays_per_cell", ""}};
+             {"rays", true, "fabric jobs: rays per incident cell, overrides rays_per_cell", ""},
+             {"photons-per-task", true,
+              "fabric jobs: task size of the thread jobs, as weftd's flag (equal values: equal bytes)", "262144"}};
   c.run = RunJob;
   return c;
 }

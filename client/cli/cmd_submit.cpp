@@ -1,5 +1,5 @@
 // `weft submit SPEC.json [--wait | --follow]`: sends a job spec (weft.v1.JobSpec in Protobuf's
-// JSON mapping, the same file `weft run` reads) to weftd. Without --wait/--follow it prints the job
+// JSON mapping, or a bare FabricJobSpec: the same files `weft run` reads) to weftd. Without --wait/--follow it prints the job
 // name and returns at once; --wait blocks quietly until the job ends; --follow shows live progress
 // (progress.h). Ctrl-C during --wait/--follow detaches (exit 130) and says how to re-attach: it
 // never cancels the job (that is `weft cancel`).
@@ -10,7 +10,7 @@
 
 #include "client/cli/progress.h"
 #include "client/cli/remote.h"
-#include "proto/convert/thread_convert.h"
+#include "proto/convert/job_convert.h"
 
 namespace weft::cli {
 namespace {
@@ -25,16 +25,26 @@ int Run(const Args& args) {
   if (!in) return BadInput(kName, path + ": cannot read the job file (check the path)");
   std::stringstream buf;
   buf << in.rdbuf();
-  auto spec = convert::ParseJobSpecJson(buf.str());
+  // A JobSpec of either kind, or a bare FabricJobSpec (examples/fabric-*.json), sent as JobSpec.fabric.
+  auto spec = convert::ParseAnyJobSpecJson(buf.str());
   if (!spec.ok()) return BadInput(kName, path + ": " + spec.status().message());
 
   v1::SubmitJobRequest req;
   *req.mutable_spec() = *spec;
+  const bool fabric = spec->has_fabric();
   if (args.Has("photons")) {
     auto n = args.GetInt("photons");
     if (!n) return kExitBadInput;
     if (*n < 1) return BadInput(kName, "--photons: must be >= 1, got " + args.Get("photons"));
-    req.mutable_spec()->mutable_accuracy()->set_photons(static_cast<uint64_t>(*n));
+    if (fabric) req.mutable_spec()->mutable_fabric()->mutable_thread_accuracy()->set_photons(static_cast<uint64_t>(*n));
+    else req.mutable_spec()->mutable_accuracy()->set_photons(static_cast<uint64_t>(*n));
+  }
+  if (args.Has("rays")) {
+    auto n = args.GetInt("rays");
+    if (!n) return kExitBadInput;
+    if (!fabric) return BadInput(kName, "--rays: only for fabric jobs (rays per incident cell)");
+    if (*n < 16) return BadInput(kName, "--rays: must be >= 16, got " + args.Get("rays"));
+    req.mutable_spec()->mutable_fabric()->set_rays_per_cell(static_cast<uint64_t>(*n));
   }
   if (args.Has("priority")) {
     auto p = args.GetInt("priority");
@@ -98,11 +108,12 @@ Command MakeSubmitCommand() {
   Command c;
   c.name = kName;
   c.summary = "submit a job spec to weftd (--wait: block, --follow: live progress)";
-  c.usage = "weft submit SPEC.json [--wait | --follow] [--photons N] [--priority N] [--label K=V,...] [--json]";
+  c.usage = "weft submit SPEC.json [--wait | --follow] [--photons N] [--rays N] [--priority N] [--label K=V,...] [--json]";
   c.flags = RemoteFlags({
       {"wait", false, "block until the job ends; exit code from its state", ""},
       {"follow", false, "like --wait with live progress on stderr (Ctrl-C detaches, the job goes on)", ""},
-      {"photons", true, "override accuracy.photons of the spec", ""},
+      {"photons", true, "override accuracy.photons of the spec (fabric: thread_accuracy.photons)", ""},
+      {"rays", true, "fabric jobs: override rays_per_cell", ""},
       {"priority", true, "scheduling priority, larger runs sooner", "0"},
       {"label", true, "labels KEY=VALUE[,KEY=VALUE] for `weft ls --label`", ""},
       {"display-name", true, "free text shown by `weft ls` (default: the spec's path)", ""},

@@ -8,12 +8,17 @@
 // thread / warp direction, along world x on the top and the front, along world z on the sides).
 // Direct light: f(wi, wo) in RGB (RenderBrdf::EvalRgb) * I cos(theta_i) / d^2 with a shadow ray.
 // Sky: one RenderBrdf::Sample(wo, u) per pixel sample, weight f |cos| / pdf, with a shadow ray. The
-// floor is Lambertian (albedo 0.4). A thread table (weft.thread.exit_frame.v1) is used as a surface
-// BRDF of parallel threads: the stand-in until fabric jobs land; a weft.fabric.v1 table is used
-// the same way.
+// floor is Lambertian (albedo 0.4). The usual input is a fabric job (examples/fabric-red-cotton.json):
+// weftd computes (or takes from its cache) the yarns' thread tables and the fabric BSDF, and the
+// fabric table (fabric frame z = normal, x = warp) shades the cloth; its transmission hemisphere is
+// not used by this opaque-seat scene. A thread table (weft.thread.exit_frame.v1) also works, as a
+// surface BRDF of parallel threads. Without a server, --exr takes a table computed in process
+// (`weft run SPEC.json --out DIR` writes DIR/brdf.exr).
 //
 //   weft_render_example --exr FILE.exr --out DIR
-//   weft_render_example --spec SPEC.json [--server HOST:PORT] --out DIR   (WEFT_SERVER also works)
+//   weft_render_example --spec SPEC.json [--server HOST:PORT] [--rays N] [--photons N] --out DIR
+//                       (WEFT_SERVER also works; --rays / --photons override a fabric job's
+//                       rays_per_cell / thread_accuracy.photons)
 //   [--width 320] [--height 240] [--spp 16]
 #include <embree3/rtcore.h>
 
@@ -34,7 +39,7 @@
 #include "core/io/png_image.h"
 #include "core/render/render_brdf.h"
 #include "core/scene/embree_handles.h"
-#include "proto/convert/thread_convert.h"
+#include "proto/convert/job_convert.h"
 
 namespace {
 
@@ -90,13 +95,18 @@ std::string Flag(int argc, char** argv, const std::string& name, const std::stri
   return def;
 }
 
-weft::StatusOr<weft::TabulatedBrdf> TableFromServer(const std::string& spec_path, const std::string& server) {
+weft::StatusOr<weft::TabulatedBrdf> TableFromServer(const std::string& spec_path, const std::string& server,
+                                                    uint64_t rays, uint64_t photons) {
   std::ifstream in(spec_path);
   if (!in) return weft::NotFound(spec_path + ": cannot read the job spec");
   std::stringstream buf;
   buf << in.rdbuf();
-  auto spec = weft::convert::ParseJobSpecJson(buf.str());
+  // A thread or a fabric job (a bare FabricJobSpec is sent as JobSpec.fabric).
+  auto spec = weft::convert::ParseAnyJobSpecJson(buf.str());
   if (!spec.ok()) return spec.status();
+  if (spec->has_fabric() && rays > 0) spec->mutable_fabric()->set_rays_per_cell(rays);
+  if (spec->has_fabric() && photons > 0) spec->mutable_fabric()->mutable_thread_accuracy()->set_photons(photons);
+  if (spec->has_thread() && photons > 0) spec->mutable_accuracy()->set_photons(photons);
   weft::ClientOptions o;
   o.address = server;
   weft::Client client(o);
@@ -129,11 +139,14 @@ int main(int argc, char** argv) {
   const int spp = std::atoi(Flag(argc, argv, "spp", "16").c_str());
   if (out.empty() || (exr.empty() == spec.empty()) || W < 8 || H < 8 || spp < 1) {
     std::fprintf(stderr,
-                 "usage: weft_render_example (--exr FILE.exr | --spec SPEC.json [--server HOST:PORT]) --out DIR\n"
+                 "usage: weft_render_example (--exr FILE.exr | --spec SPEC.json [--server HOST:PORT] [--rays N]\n"
+                 "                           [--photons N]) --out DIR\n"
                  "                           [--width 320] [--height 240] [--spp 16]\n");
     return 2;
   }
-  auto table = exr.empty() ? TableFromServer(spec, server) : weft::ReadBrdfExr(exr);
+  const uint64_t rays = std::strtoull(Flag(argc, argv, "rays", "0").c_str(), nullptr, 10);
+  const uint64_t photons = std::strtoull(Flag(argc, argv, "photons", "0").c_str(), nullptr, 10);
+  auto table = exr.empty() ? TableFromServer(spec, server, rays, photons) : weft::ReadBrdfExr(exr);
   if (!table.ok()) {
     std::fprintf(stderr, "weft_render_example: %s\n", table.status().ToString().c_str());
     return table.status().code() == weft::StatusCode::kUnavailable ? 4 : 1;

@@ -9,3 +9,6 @@ target_link_libraries(weft_spec PUBLIC weft_thread)
 # fabric geometry (owner: weave): FabricGeometry -> FabricGeometryParams, TubeOptions
 target_sources(weft_spec PRIVATE fabric_convert.cpp)
 target_link_libraries(weft_spec PUBLIC weft_weave)
+# job files of either kind and fabric jobs (owner: server): FabricJobSpec -> fabric::FabricJob
+target_sources(weft_spec PRIVATE job_convert.cpp)
+target_link_libraries(weft_spec PUBLIC weft_fabric)

@@ -47,6 +47,14 @@ struct JobOutputs {
   double error = 0;       // energy-weighted relative error of the volume part
 };
 
+// A job whose tasks need the results of other jobs first (a fabric job: the thread jobs of its
+// yarns). The service runs (or finds in its cache, or joins) each dependency as a job of its own.
+struct JobDependency {
+  weft::v1::JobSpec spec;  // the job to run
+  std::string cache_key;   // its cache key (equal keys: equal results)
+  std::string label;       // for logs and the child job's labels ("warp thread")
+};
+
 class PreparedJob {
  public:
   virtual ~PreparedJob() = default;
@@ -65,6 +73,14 @@ class PreparedJob {
   // REQUIRES tallies.size() == task_count(), tallies[i] from RunTask(i) (empty: the task was
   // skipped because the job's target error or time budget had been met).
   virtual StatusOr<JobOutputs> Finalize(const std::vector<std::string>& tallies) const = 0;
+  // The jobs whose results RunTask and Finalize need (none for thread jobs).
+  virtual std::vector<JobDependency> dependencies() const { return {}; }
+  // Hands the dependencies' finished outputs (exr and summary; in dependencies() order) to the job.
+  // REQUIRES before RunTask and Finalize of a job with dependencies (they fail with
+  // FailedPrecondition otherwise). Thread-safe; calls after the first successful one return Ok
+  // (the dependencies' cache keys fix their bytes).
+  virtual Status ProvideDependencies(const std::vector<JobOutputs>& /*results*/) const { return Status::Ok(); }
+  virtual bool dependencies_provided() const { return true; }
 };
 
 class JobRunner {
@@ -77,6 +93,12 @@ class JobRunner {
 
 // The thread-job runner (core/thread through proto/convert).
 std::unique_ptr<JobRunner> MakeThreadJobRunner(RunnerOptions options = {});
+
+// The fabric-job runner (server/runner/fabric_runner.h; core/fabric/fabric_job.h).
+std::unique_ptr<JobRunner> MakeFabricJobRunner(RunnerOptions options = {});
+
+// Every kind of job: dispatches on JobSpec's oneof (thread, fabric). What JobManager uses.
+std::unique_ptr<JobRunner> MakeJobRunner(RunnerOptions options = {});
 
 // Runs every task of `job` in order in this process and finalises: the in-process reference a
 // service result must equal bit for bit (tests, benchmarks). Threads: tasks run on `threads`

@@ -76,7 +76,7 @@ Status JobManager::Init() {
   auto cache = ResultCache::Open(options_.data_dir + "/cache", blobs_.get());
   if (!cache.ok()) return cache.status();
   cache_ = std::move(cache).value();
-  runner_ = MakeThreadJobRunner(options_.runner);
+  runner_ = MakeJobRunner(options_.runner);  // thread and fabric jobs
 
   // Recovery: tasks of a dead process go back to the queue with their checkpoints.
   auto requeued = store_->RequeueRunning();
@@ -99,6 +99,7 @@ Status JobManager::Stop(std::chrono::steady_clock::time_point deadline) {
   Notify();
   if (!was) spdlog::info("stopping: no new jobs; running tasks checkpoint and requeue");
   if (dispatcher_.joinable()) dispatcher_.join();
+  RequeueParked();
   Status s = pool_ ? pool_->Stop(deadline) : Status::Ok();
   if (!was) spdlog::info("stopped ({})", s.ok() ? "all workers returned" : s.ToString());
   return s;
@@ -197,6 +198,7 @@ StatusOr<Job> JobManager::Submit(const weft::v1::SubmitJobRequest& req) {
     return ResourceExhausted("spec.accuracy.photons: " + std::to_string(prepared->photons_planned()) +
                              " exceeds this server's limit of " + std::to_string(options_.max_photons_per_job) +
                              " photons per job (--max-photons-per-job)");
+  WEFT_RETURN_IF_ERROR(CheckDependencyLimits(*prepared));
   const std::string& key = prepared->cache_key();
 
   std::lock_guard<std::mutex> submit_lock(submit_mu_);
@@ -273,6 +275,7 @@ StatusOr<Job> JobManager::Submit(const weft::v1::SubmitJobRequest& req) {
   }
   spdlog::info("job {} {} key={} tasks={} photons={}", created->job.id, created->created ? "queued" : "retried",
                key.substr(0, 12), prepared->task_count(), prepared->photons_planned());
+  if (created->created && !prepared->dependencies().empty()) BeginDependencyCheck(created->job.id);
   Notify();
   return Snapshot(created->job);
 }
@@ -399,6 +402,8 @@ Job JobManager::Snapshot(const JobRecord& r) {
   p->set_stage(IsTerminal(r.state) ? weft::v1::Progress::DONE
                : r.state == JobState::kRunning ? weft::v1::Progress::RUNNING
                                                : weft::v1::Progress::QUEUED);
+  if (!IsTerminal(r.state))
+    if (auto stage = DependencyStage(r.id)) p->set_stage(*stage);
   std::shared_ptr<const PreparedJob> prepared;
   {
     std::lock_guard<std::mutex> l(mu_);
@@ -453,6 +458,14 @@ void JobManager::DispatchLoop() {
   if (auto ready = store_->ListJobsReadyToFinish(); ready.ok()) {
     for (const JobRecord& r : *ready) {
       auto p = PreparedFor(r);
+      if (p.ok() && !(*p)->dependencies_provided()) {
+        auto ready_deps = EnsureDependencies(r, **p);
+        if (!ready_deps.ok() || !*ready_deps) {
+          (void)store_->FailJob(r.id, ready_deps.ok() ? "the results of its dependencies are no longer cached; resubmit"
+                                                      : ready_deps.status().ToString());
+          continue;
+        }
+      }
       if (p.ok()) FinalizeJob(r.id, **p);
       else (void)store_->FailJob(r.id, p.status().ToString());
     }
@@ -468,19 +481,10 @@ void JobManager::DispatchLoop() {
       } else if (c->has_value()) {
         claimed_any = true;
         auto claimed = std::make_shared<ClaimedTask>(std::move(**c));
-        PoolTask t;
-        t.job_id = claimed->task.job_id;
-        t.index = claimed->task.index;
-        t.priority = claimed->job.priority;
-        t.run = [this, claimed](const TaskContext& ctx) { RunClaimed(*claimed, ctx); };
-        t.on_drop = [this, claimed]() {
-          // Dropped unrun: job cancelled (nothing to do) or pool stopping (back to the queue).
-          if (stopping_) (void)store_->RequeueTask(claimed->lease(), claimed->task.checkpoint, claimed->task.photons_done);
-        };
-        Status st = pool_->Submit(std::move(t));
-        if (!st.ok()) (void)store_->RequeueTask(claimed->lease(), claimed->task.checkpoint, claimed->task.photons_done);
+        if (ReadyOrPark(claimed)) SubmitClaimed(claimed);
       }
     }
+    ServiceDependencies();
     if (!claimed_any) {
       std::unique_lock<std::mutex> l(change_mu_);
       const uint64_t v = version_.load();

@@ -27,6 +27,7 @@
 #include <map>
 #include <memory>
 #include <mutex>
+#include <optional>
 #include <string>
 #include <thread>
 #include <vector>
@@ -109,6 +110,26 @@ class JobManager {
   weft::v1::Job Snapshot(const JobRecord& record);
   void Notify();
 
+  // ---- Jobs with dependencies (fabric jobs on their yarns' thread jobs; job_dependencies.cpp) ----
+  // Submit (3): a new job with dependencies shows stage CACHE_CHECK until the dispatcher has looked
+  // its dependencies up (and submitted or joined the missing ones as child jobs).
+  void BeginDependencyCheck(const std::string& job_id);
+  // Submit: each dependency's photon budget within the server's limit.
+  Status CheckDependencyLimits(const PreparedJob& prepared);
+  // Dispatcher: pool submission of a claimed task, or parking it (false) while its job's
+  // dependencies are not available; parked tasks stay claimed and go to the pool once they are.
+  bool ReadyOrPark(const std::shared_ptr<ClaimedTask>& claimed);
+  void SubmitClaimed(const std::shared_ptr<ClaimedTask>& claimed);
+  // Dispatcher, every round: pending dependency checks, then parked tasks whose jobs are ready.
+  void ServiceDependencies();
+  // Stop: parked tasks back to the queue.
+  void RequeueParked();
+  // True once the job's PreparedJob has its dependencies' outputs; false while some are missing
+  // (then computed by child jobs, submitted or joined here); an error fails the job.
+  StatusOr<bool> EnsureDependencies(const JobRecord& job, const PreparedJob& prepared);
+  // Progress stage of a job waiting on dependencies (CACHE_CHECK or QUEUED), if any.
+  std::optional<weft::v1::Progress::Stage> DependencyStage(const std::string& job_id);
+
   const ManagerOptions options_;
   std::unique_ptr<JobStore> store_;
   std::unique_ptr<LocalBlobStore> blobs_;
@@ -131,6 +152,12 @@ class JobManager {
   std::condition_variable change_cv_;
   std::condition_variable dispatch_cv_;  // with change_mu_
   std::thread dispatcher_;
+
+  std::mutex dep_mu_;
+  std::vector<std::string> dep_checks_;                                  // guarded by dep_mu_
+  std::map<std::string, std::vector<std::shared_ptr<ClaimedTask>>> parked_;  // guarded by dep_mu_; by job
+  std::map<std::string, std::map<std::string, std::string>> children_;  // guarded by dep_mu_; job -> key -> child
+  std::map<std::string, weft::v1::Progress::Stage> dep_stage_;           // guarded by dep_mu_
 };
 
 // "jobs/<id>" check: InvalidArgument("name", ...) unless well-formed.

@@ -246,6 +246,62 @@ TEST_F(CliTest, BadSpecsAreOneLineExit2) {
   EXPECT_EQ(RunWeft({"ls", "--state", "sleeping", "--server", Srv()}).exit_code, 2);
 }
 
+// A bare FabricJobSpec file (the form of examples/fabric-*.json): submitted as JobSpec.fabric; its
+// thread is computed by a child job; `weft get` downloads the fabric EXR and summary.
+std::string SmallFabricJson(const std::string& thread_ref) {
+  return R"({
+    "geometry": {
+      "weave": {"preset": "plain"},
+      "warp": {"radius_um": 100, "count_per_cm": 20, "thread_ref": "t"},
+      "weft": {"radius_um": 100, "count_per_cm": 20, "thread_ref": ")" + thread_ref + R"("}
+    },
+    "threads": {"t": {
+      "radius_um": 100,
+      "medium": {
+        "host_index": 1.557,
+        "host_absorption_per_um": {"wavelengths_nm": [450, 650], "values": [0.02, 0.001]},
+        "particles": [{"name": "wax", "n": {"values": [1.45]}, "radius_um": 0.5, "volume_fraction": 0.03}]
+      },
+      "surface": {"roughness": 0.3}
+    }},
+    "spectral_grid": {"wavelengths_nm": [450, 550, 650]},
+    "thread_grid": {"resolution_deg": 30},
+    "output_grid": {"resolution_deg": 30},
+    "thread_accuracy": {"photons": 4096},
+    "rays_per_cell": 64
+  })";
+}
+
+TEST_F(CliTest, SubmitFabricFileFollowGetAndBadFabricInput) {
+  const std::string spec = WriteSpec("fabric.json", SmallFabricJson("t"));
+  const Result r = RunWeft({"submit", spec, "--follow", "--rays", "80", "--server", Srv()});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("SUCCEEDED"), std::string::npos) << r.out;
+  const std::string name = r.out.substr(0, r.out.find(' '));
+  const std::string out = dir_->path() + "/fabric.exr", sum = dir_->path() + "/fabric-summary.json";
+  ASSERT_EQ(RunWeft({"get", name, "-o", out, "--server", Srv()}).exit_code, 0);
+  ASSERT_EQ(RunWeft({"get", name, "--blob", "summary", "-o", sum, "--server", Srv()}).exit_code, 0);
+  auto table = ReadBrdfExr(out);
+  ASSERT_TRUE(table.ok()) << table.status().ToString();
+  EXPECT_EQ(table->metadata().convention, kFabricConvention);
+  EXPECT_EQ(table->metadata().photons_per_incident_bin.at(0), 80u);  // --rays reached the server
+  std::ifstream in(sum);
+  std::stringstream text;
+  text << in.rdbuf();
+  EXPECT_NE(text.str().find("weft-fabric-summary"), std::string::npos);
+
+  // A yarn naming a thread the job does not list: the server's INVALID_ARGUMENT names the field.
+  const Result bad = RunWeft({"submit", WriteSpec("fabric-bad.json", SmallFabricJson("nope")), "--server", Srv()});
+  EXPECT_EQ(bad.exit_code, 2) << bad.err;
+  EXPECT_EQ(Lines(bad.err), 1) << bad.err;
+  EXPECT_NE(bad.err.find("geometry.weft.thread_ref"), std::string::npos) << bad.err;
+  // --rays is for fabric jobs only.
+  const Result rays = RunWeft({"submit", WriteSpec("thread.json", SmallSpecJson(kPerTask, 9)), "--rays", "100",
+                               "--server", Srv()});
+  EXPECT_EQ(rays.exit_code, 2) << rays.err;
+  EXPECT_NE(rays.err.find("--rays"), std::string::npos) << rays.err;
+}
+
 TEST(CliUnreachable, ClosedPortIsExit4WithOneLine) {
   const std::string addr = "127.0.0.1:" + std::to_string(ClosedPort());
   const Result r = RunWeft({"ls", "--server", addr, "--retry-s", "0.3"});
