@@ -170,6 +170,11 @@ Status ResultCache::Store(const std::string& cache_key, ResultSlot slot, int64_t
   return Status::Ok();
 }
 
+StatusOr<std::string> ResultCache::Payload(const std::string& digest) const {
+  if (!IsSha256Hex(digest)) return InvalidArgument("digest", "must be 64 lowercase hex characters");
+  return blobs_->Get(digest);
+}
+
 ResultCacheStats ResultCache::Stats() const {
   std::lock_guard<std::mutex> lock(mu_);
   return stats_;

@@ -84,6 +84,10 @@ class ResultCache {
   // that entry is kept and this call changes nothing.
   Status Store(const std::string& cache_key, ResultSlot slot, int64_t photons, std::string_view payload);
 
+  // The verified payload of an entry by its digest (as Lookup returned it), from the BlobStore:
+  // NotFound if evicted, DataLoss if corrupt (then dropped by the store).
+  StatusOr<std::string> Payload(const std::string& digest) const;
+
   ResultCacheStats Stats() const;
 
  private:

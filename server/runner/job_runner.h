@@ -16,6 +16,7 @@
 #include <cstdint>
 #include <functional>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -40,12 +41,26 @@ struct TaskOutcome {
 // Progress inside a running task: photons traced so far by it.
 using TaskProgressFn = std::function<void(uint64_t photons_done)>;
 
+// One (incident cell, band) slice of a result for the slice cache (server/runner/slice_cache.h):
+// ResultCache entry (key, ResultSlot{cell, 0}).
+struct CacheSlice {
+  std::string key;        // the band's slice key
+  int32_t cell = 0;       // incident cell, index into the full output grid
+  int64_t photons = 0;
+  std::string payload;    // EncodeSliceTally
+};
+
 struct JobOutputs {
   std::string exr;        // the BRDF table, OpenEXR (docs/format.md)
   std::string summary;    // summary.json (docs/api.md); deterministic bytes
   uint64_t photons = 0;   // photons behind the result
   double error = 0;       // energy-weighted relative error of the volume part
+  // Photons this job traced, when fewer than `photons` (a job planned from the slice cache).
+  std::optional<uint64_t> photons_traced;
+  std::vector<CacheSlice> slices;  // new or merged slices for the slice cache (may be empty)
 };
+
+class SliceableJob;  // server/runner/slice_cache.h
 
 // A job whose tasks need the results of other jobs first (a fabric job: the thread jobs of its
 // yarns). The service runs (or finds in its cache, or joins) each dependency as a job of its own.
@@ -81,6 +96,8 @@ class PreparedJob {
   // (the dependencies' cache keys fix their bytes).
   virtual Status ProvideDependencies(const std::vector<JobOutputs>& /*results*/) const { return Status::Ok(); }
   virtual bool dependencies_provided() const { return true; }
+  // The job's view for the slice cache (issue 7); nullptr: the job cannot use slices.
+  virtual const SliceableJob* sliceable() const { return nullptr; }
 };
 
 class JobRunner {

@@ -7,6 +7,7 @@
 #include <cmath>
 
 #include "server/cache/sha256.h"
+#include "server/runner/slice_cache.h"
 #include "server/store/sqlite_job_store.h"
 
 namespace weft::server {
@@ -76,6 +77,15 @@ Status JobManager::Init() {
   auto cache = ResultCache::Open(options_.data_dir + "/cache", blobs_.get());
   if (!cache.ok()) return cache.status();
   cache_ = std::move(cache).value();
+  LocalBlobStoreOptions so;
+  so.capacity_bytes = options_.cache_max_bytes;
+  so.fsync = false;
+  auto slice_blobs = LocalBlobStore::Open(options_.data_dir + "/slices/blobs", so);
+  if (!slice_blobs.ok()) return slice_blobs.status();
+  slice_blobs_ = std::move(slice_blobs).value();
+  auto slice_cache = ResultCache::Open(options_.data_dir + "/slices", slice_blobs_.get());
+  if (!slice_cache.ok()) return slice_cache.status();
+  slice_cache_ = std::move(slice_cache).value();
   runner_ = MakeJobRunner(options_.runner);  // thread and fabric jobs
 
   // Recovery: tasks of a dead process go back to the queue with their checkpoints.
@@ -148,6 +158,10 @@ StatusOr<std::shared_ptr<const PreparedJob>> JobManager::PreparedFor(const JobRe
   if ((*p)->cache_key() != job.cache_key)
     return FailedPrecondition("job " + job.id + ": the spec's cache key changed (a different engine version); "
                               "resubmit the job");
+  if (stored.has_slice_plan()) {  // planned from the slice cache at submit
+    p = RestoreSlicePlan(**p, stored.slice_plan(), *slice_cache_);
+    if (!p.ok()) return p.status();
+  }
   std::lock_guard<std::mutex> l(mu_);
   prepared_[job.id] = *p;
   return *p;
@@ -193,7 +207,7 @@ StatusOr<Job> JobManager::Submit(const weft::v1::SubmitJobRequest& req) {
   if (req.display_name().size() > 256) return InvalidArgument("display_name", "longer than 256 bytes");
   auto prepared_or = PrepareSpec(req.spec());
   if (!prepared_or.ok()) return prepared_or.status();
-  const std::shared_ptr<const PreparedJob> prepared = *prepared_or;
+  std::shared_ptr<const PreparedJob> prepared = *prepared_or;
   if (prepared->photons_planned() > options_.max_photons_per_job)
     return ResourceExhausted("spec.accuracy.photons: " + std::to_string(prepared->photons_planned()) +
                              " exceeds this server's limit of " + std::to_string(options_.max_photons_per_job) +
@@ -254,6 +268,35 @@ StatusOr<Job> JobManager::Submit(const weft::v1::SubmitJobRequest& req) {
                  key.substr(0, 12));
     Notify();
     return Snapshot(created->job);
+  }
+  // (2b) The slice cache (issue 7): every slot cached -> answered now; some -> a job that computes
+  // only the missing and continues the partial slots (server/runner/slice_cache.h).
+  auto sliced = PlanFromSlices(*prepared, *slice_cache_);
+  if (!sliced.ok()) spdlog::warn("slice cache lookup failed (the job runs in full): {}", sliced.status().ToString());
+  if (sliced.ok() && sliced->kind == SliceDecision::kServed) {
+    auto out = sliced->job->Finalize({});
+    if (!out.ok()) return out.status();
+    weft::v1::ResultManifest m;
+    auto digest = PutOutputs(*prepared, *out, true, &m);
+    if (!digest.ok()) return digest.status();
+    nj.spec = Deterministic(stored);
+    nj.finished_result_digest = *digest;
+    auto created = store_->CreateJob(nj);
+    if (!created.ok()) return created.status();
+    if (created->created) {
+      std::lock_guard<std::mutex> l(mu_);
+      ++hits_;
+    }
+    spdlog::info("job {} {} from {} cached slice(s) (key={})", created->job.id,
+                 created->created ? "answered" : "retried", sliced->hits, key.substr(0, 12));
+    Notify();
+    return Snapshot(created->job);
+  }
+  if (sliced.ok() && sliced->kind == SliceDecision::kPlanned) {
+    spdlog::info("slice cache key={}: {}", key.substr(0, 12), sliced->ToString());
+    prepared = sliced->job;
+    *stored.mutable_slice_plan() = sliced->plan;
+    nj.task_count = prepared->task_count();
   }
   // (3) A new job, if the queue has room.
   {
@@ -442,7 +485,7 @@ Job JobManager::Snapshot(const JobRecord& r) {
       p->set_eta_s(0);
       j.set_cache_hit(m->served_from_cache());
       if (!m->served_from_cache()) {
-        p->set_photons_traced(m->photons());
+        p->set_photons_traced(m->has_photons_traced() ? m->photons_traced() : m->photons());
         p->set_photons_planned(std::max<uint64_t>(p->photons_planned(), m->photons()));
       } else {
         p->set_photons_traced(0);
@@ -615,24 +658,14 @@ void JobManager::FinalizeJob(const std::string& id, const PreparedJob& prepared)
     Notify();
   };
   if (!out.ok()) return fail(out.status());
-  auto exr = blobs_->Put(out->exr);
-  if (!exr.ok()) return fail(exr.status());
-  auto sum = blobs_->Put(out->summary);
-  if (!sum.ok()) return fail(sum.status());
   weft::v1::ResultManifest m;
-  m.set_exr_digest(*exr);
-  m.set_exr_size(static_cast<int64_t>(out->exr.size()));
-  m.set_summary_digest(*sum);
-  m.set_summary_size(static_cast<int64_t>(out->summary.size()));
-  m.set_photons(out->photons);
-  m.set_error_estimate(out->error);
-  m.set_cache_key(prepared.cache_key());
-  const std::string mbytes = Deterministic(m);
-  auto md = blobs_->Put(mbytes);
+  auto md = PutOutputs(prepared, *out, false, &m);
   if (!md.ok()) return fail(md.status());
   Status cs = cache_->Store(prepared.cache_key(), ResultSlot{0, 0}, static_cast<int64_t>(std::max<uint64_t>(1, out->photons)),
-                            mbytes);
+                            Deterministic(m));
   if (!cs.ok()) spdlog::warn("job {}: cache store failed: {}", id, cs.ToString());
+  Status ss = StoreSlices(*slice_cache_, out->slices);
+  if (!ss.ok()) spdlog::warn("job {}: slice cache store failed: {}", id, ss.ToString());
   auto fin = store_->FinishJob(id, *md);
   if (!fin.ok()) {
     spdlog::warn("job {}: finish failed: {}", id, fin.status().ToString());
@@ -645,8 +678,28 @@ void JobManager::FinalizeJob(const std::string& id, const PreparedJob& prepared)
     live_.erase(id);
   }
   spdlog::info("job {} succeeded: photons={} error={:.4f} exr={} ({} bytes)", id, out->photons, out->error,
-               exr->substr(0, 12), out->exr.size());
+               m.exr_digest().substr(0, 12), out->exr.size());
   Notify();
+}
+
+StatusOr<std::string> JobManager::PutOutputs(const PreparedJob& prepared, const JobOutputs& out,
+                                             bool served_from_cache, weft::v1::ResultManifest* m) {
+  auto exr = blobs_->Put(out.exr);
+  if (!exr.ok()) return exr.status();
+  auto sum = blobs_->Put(out.summary);
+  if (!sum.ok()) return sum.status();
+  m->set_exr_digest(*exr);
+  m->set_exr_size(static_cast<int64_t>(out.exr.size()));
+  m->set_summary_digest(*sum);
+  m->set_summary_size(static_cast<int64_t>(out.summary.size()));
+  m->set_photons(out.photons);
+  m->set_error_estimate(out.error);
+  m->set_cache_key(prepared.cache_key());
+  if (out.photons_traced) m->set_photons_traced(*out.photons_traced);
+  // The cache entry holds the computed manifest; a job served from cache points to a copy.
+  weft::v1::ResultManifest copy = *m;
+  copy.set_served_from_cache(served_from_cache);
+  return blobs_->Put(Deterministic(copy));
 }
 
 }  // namespace weft::server

@@ -102,6 +102,9 @@ class JobManager {
   void DispatchLoop();
   void RunClaimed(const ClaimedTask& claimed, const TaskContext& ctx);
   void FinalizeJob(const std::string& job_id, const PreparedJob& prepared);
+  // Stores a job's outputs (EXR, summary, manifest) in the blob store: the manifest's digest.
+  StatusOr<std::string> PutOutputs(const PreparedJob& prepared, const JobOutputs& out, bool served_from_cache,
+                                   weft::v1::ResultManifest* manifest);
   StatusOr<std::shared_ptr<const PreparedJob>> PrepareSpec(const weft::v1::JobSpec& spec);
   StatusOr<std::shared_ptr<const PreparedJob>> PreparedFor(const JobRecord& job);
   // A verified cached result for the key: the manifest's digest, or "" if none usable.
@@ -134,6 +137,10 @@ class JobManager {
   std::unique_ptr<JobStore> store_;
   std::unique_ptr<LocalBlobStore> blobs_;
   std::unique_ptr<ResultCache> cache_;
+  // The slice cache (issue 7; server/runner/slice_cache.h): per (incident cell, band) tallies, in
+  // their own blob store (no fsync: recomputable entries) under <data_dir>/slices.
+  std::unique_ptr<LocalBlobStore> slice_blobs_;
+  std::unique_ptr<ResultCache> slice_cache_;
   std::unique_ptr<TaskPool> pool_;
   std::unique_ptr<JobRunner> runner_;
 
