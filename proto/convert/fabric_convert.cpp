@@ -149,6 +149,20 @@ StatusOr<weft::v1::JobSpec> ThreadJobSpecForYarn(const weft::v1::FabricJobSpec& 
   return job;
 }
 
+StatusOr<int> FabricMaxBounces(const weft::v1::FabricJobSpec& spec) {
+  if (spec.has_max_bounces() && (spec.max_bounces() < 1 || spec.max_bounces() > 1000000))
+    return InvalidArgument("max_bounces", "must be in [1, 1000000], got " + std::to_string(spec.max_bounces()));
+  const bool bounces = !spec.effects().has_inter_yarn_bounces() || spec.effects().inter_yarn_bounces();
+  if (!bounces) {
+    if (spec.has_max_bounces() && spec.max_bounces() > 1)
+      return InvalidArgument("effects.inter_yarn_bounces",
+                             "false allows one thread scattering per ray, but max_bounces is " +
+                                 std::to_string(spec.max_bounces()));
+    return 1;
+  }
+  return spec.has_max_bounces() ? static_cast<int>(spec.max_bounces()) : 256;
+}
+
 StatusOr<BrdfGrid> FabricGridFromResolution(double res, const std::string& field) {
   if (!(std::isfinite(res) && res >= 1 && res <= 90))
     return InvalidArgument(field, "must be in [1, 90] degrees, got " + std::to_string(res));

@@ -44,6 +44,12 @@ bool LooksLikeFabricJob(const std::string& json);
 // thread grid, thread accuracy, seed and forced exits. Errors name "geometry.warp.thread_ref" etc.
 StatusOr<weft::v1::JobSpec> ThreadJobSpecForYarn(const weft::v1::FabricJobSpec& spec, const std::string& yarn);
 
+// The fabric Monte Carlo's max_bounces of a job, with its effects (docs/effects.md):
+// effects.inter_yarn_bounces = false gives 1 (one thread scattering per ray); otherwise
+// max_bounces (unset: 256). Errors name the field: max_bounces outside [1, 1000000], or
+// inter_yarn_bounces = false with max_bounces set above 1.
+StatusOr<int> FabricMaxBounces(const weft::v1::FabricJobSpec& spec);
+
 // The fabric grid of a resolution in degrees (divides 90): res-degree bins, incidence [0, 90],
 // outgoing [0, 180], azimuths over [0, 360].
 StatusOr<BrdfGrid> FabricGridFromResolution(double resolution_deg, const std::string& field);

@@ -52,11 +52,9 @@ StatusOr<ConvertedFabricJob> FabricJobFromProto(const weft::v1::FabricJobSpec& s
   if (job.rays_per_cell < 16)
     return InvalidArgument("rays_per_cell", "must be >= 16, got " + std::to_string(job.rays_per_cell));
   job.seed = spec.has_seed() ? spec.seed() : 1;
-  if (spec.has_max_bounces()) {
-    if (spec.max_bounces() < 1 || spec.max_bounces() > 1000000)
-      return InvalidArgument("max_bounces", "must be in [1, 1000000], got " + std::to_string(spec.max_bounces()));
-    job.max_bounces = static_cast<int>(spec.max_bounces());
-  }
+  auto max_bounces = FabricMaxBounces(spec);  // with effects.inter_yarn_bounces (docs/effects.md)
+  if (!max_bounces.ok()) return max_bounces.status();
+  job.max_bounces = *max_bounces;
   google::protobuf::util::JsonPrintOptions jopt;
   jopt.preserve_proto_field_names = true;
   (void)google::protobuf::util::MessageToJsonString(spec, &job.spec_json, jopt);

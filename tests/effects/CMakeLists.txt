@@ -2,7 +2,8 @@
 # runs only what a job asks for.
 weft_test(effects_test SOURCES thread_effects_test.cpp response_test.cpp LIBS weft_thread weft_spectral)
 if(TARGET weft_spec)
-  weft_test(effects_convert_test SOURCES convert_test.cpp LIBS weft_spec weft_io)
+  weft_test(effects_convert_test SOURCES convert_test.cpp fabric_convert_test.cpp LIBS weft_spec weft_io)
+  target_compile_definitions(effects_convert_test PRIVATE WEFT_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 endif()
 if(TARGET weft_fabric)
   weft_test(effects_fabric_test SOURCES fabric_effects_test.cpp LIBS weft_fabric)
