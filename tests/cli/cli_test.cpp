@@ -276,7 +276,7 @@ TEST_F(CliTest, SubmitFabricFileFollowGetAndBadFabricInput) {
   const std::string spec = WriteSpec("fabric.json", SmallFabricJson("t"));
   const Result r = RunWeft({"submit", spec, "--follow", "--rays", "80", "--server", Srv()});
   ASSERT_EQ(r.exit_code, 0) << r.err;
-  EXPECT_NE(r.out.find("SUCCEEDED"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("succeeded"), std::string::npos) << r.out;
   const std::string name = r.out.substr(0, r.out.find(' '));
   const std::string out = dir_->path() + "/fabric.exr", sum = dir_->path() + "/fabric-summary.json";
   ASSERT_EQ(RunWeft({"get", name, "-o", out, "--server", Srv()}).exit_code, 0);
