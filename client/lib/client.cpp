@@ -169,6 +169,18 @@ StatusOr<v1::CacheStats> Client::CacheStats() {
   return out;
 }
 
+StatusOr<v1::EstimateResponse> Client::Estimate(const v1::EstimateRequest& r) {
+  v1::EstimateResponse out;
+  const double pilot_s = r.pilot_seconds() > 0 ? r.pilot_seconds() : 5.0;
+  const auto extra = milliseconds(static_cast<int64_t>(1000 * (pilot_s + 120)));
+  Status s = Retry("Estimate", [&](grpc::ClientContext* c) {
+    c->set_deadline(std::chrono::system_clock::now() + options_.call_timeout + extra);
+    return stub_->Estimate(c, r, &out);
+  });
+  if (!s.ok()) return s;
+  return out;
+}
+
 StatusOr<v1::Job> Client::Watch(const std::string& name, const std::function<bool(const v1::JobEvent&)>& on_event,
                                 const WatchOptions& wo) {
   const auto start = Clock::now();

@@ -78,6 +78,10 @@ class Client {
   StatusOr<v1::ListJobsResponse> List(const v1::ListJobsRequest& request);
   StatusOr<v1::Job> Cancel(const std::string& name);
   StatusOr<v1::CacheStats> CacheStats();
+  // Estimate: the server runs a pilot of the job and predicts photons and wall time for the target
+  // on its workers (docs/accuracy.md). The deadline is call_timeout plus the pilot's seconds
+  // (unset: 5) plus 120 s for the job's preparation (Mie tables).
+  StatusOr<v1::EstimateResponse> Estimate(const v1::EstimateRequest& request);
 
   // Follows `name` until it is terminal; calls on_event for every event (snapshots, changes and
   // heartbeats; after a re-attach the first event is a fresh snapshot). on_event returning false

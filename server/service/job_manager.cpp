@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "core/accuracy/cost_model.h"
 #include "server/cache/sha256.h"
 #include "server/runner/slice_cache.h"
 #include "server/store/sqlite_job_store.h"
@@ -462,11 +463,17 @@ Job JobManager::Snapshot(const JobRecord& r) {
         p->set_error_estimate(prepared->CombinedError(lj.task_errors));
         p->set_photons_planned(prepared->photons_planned());
         if (!IsTerminal(r.state) && lj.started && traced > 0) {
-          const double el =
-              std::chrono::duration<double>(std::chrono::steady_clock::now() - lj.first_start).count();
-          const double left = static_cast<double>(prepared->photons_planned() > traced
-                                                      ? prepared->photons_planned() - traced : 0);
-          p->set_eta_s(el / static_cast<double>(traced) * left);
+          // core/accuracy's model (docs/accuracy.md): photons left at the running rate; with a
+          // target error, the photons that reach it from error ~ C / sqrt(N) of the finished tasks.
+          accuracy::EtaInput eta;
+          eta.photons_done = traced;
+          eta.photons_budget = prepared->photons_planned();
+          eta.elapsed_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - lj.first_start).count();
+          eta.error = p->error_estimate();
+          eta.error_photons = lj.photons_done;
+          eta.target_error = stored.spec().accuracy().target_error();
+          eta.time_budget_s = stored.spec().accuracy().time_budget_s();
+          p->set_eta_s(accuracy::EtaSeconds(eta));
         }
       }
     }

@@ -86,6 +86,7 @@ class JobManager {
   bool stopping() const { return stopping_.load(); }
 
   int workers() const { return pool_->workers(); }
+  uint64_t photons_per_task() const { return options_.runner.photons_per_task; }
 
  private:
   struct LiveJob {  // progress of an active job, in memory

@@ -2,6 +2,7 @@
 
 #include <google/protobuf/util/message_differencer.h>
 
+#include "server/service/estimate.h"
 #include "server/service/grpc_status.h"
 
 namespace weft::server {
@@ -106,6 +107,13 @@ grpc::Status WeftServiceImpl::GetCacheStats(grpc::ServerContext*, const weft::v1
                                             weft::v1::CacheStats* out) {
   *out = manager_->CacheStats();
   return grpc::Status::OK;
+}
+
+grpc::Status WeftServiceImpl::Estimate(grpc::ServerContext*, const weft::v1::EstimateRequest* req,
+                                       weft::v1::EstimateResponse* out) {
+  if (manager_->stopping())
+    return grpc::Status(grpc::StatusCode::UNAVAILABLE, "the server is shutting down");
+  return Reply(EstimateJob(*req, manager_->workers(), manager_->photons_per_task()), out);
 }
 
 }  // namespace weft::server

@@ -27,6 +27,8 @@ class WeftServiceImpl final : public weft::v1::Weft::Service {
                           grpc::ServerWriter<weft::v1::ResultChunk>*) override;
   grpc::Status GetCacheStats(grpc::ServerContext*, const weft::v1::GetCacheStatsRequest*,
                              weft::v1::CacheStats*) override;
+  // Runs the pilot on the calling gRPC thread (seconds; server/service/estimate.h).
+  grpc::Status Estimate(grpc::ServerContext*, const weft::v1::EstimateRequest*, weft::v1::EstimateResponse*) override;
 
  private:
   JobManager* const manager_;
