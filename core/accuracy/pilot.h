@@ -3,10 +3,11 @@
 // CostModel (cost_model.h) and turned into a prediction of photons and wall time for a target error.
 //
 // The pilot uses the job's model, grid, effects, estimator and seed but its own accuracy (a photon
-// cap, and a time budget it checks itself after at least kPilotMinRounds rounds) and smaller batches (at most kPilotPhotonsPerBatch photons per
-// random stream) so that a few seconds hold several rounds. The error per photon does not depend on
-// the batch size; the time per photon includes the per-round bookkeeping, which smaller rounds pay
-// more often (the prediction errs on the slow side; bench/accuracy_vs_time measures by how much).
+// cap, and a time budget it checks itself after at least kPilotMinRounds rounds) and smaller
+// batches (at most kPilotPhotonsPerBatch photons per random stream) so that a few seconds hold
+// several rounds. The error per photon does not depend on the batch size; the time per photon
+// includes the per-round bookkeeping, which smaller rounds pay more often (the prediction errs on
+// the slow side; bench/accuracy_vs_time measures by how much).
 // Thread safety: RunPilot is re-entrant (it calls RunThreadJob).
 #pragma once
 
