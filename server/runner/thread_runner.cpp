@@ -150,7 +150,27 @@ Status ThreadPreparedJob::Init() {
   e.BeginRecord("effects").Bool("surface", j.effects.surface).Int("volume", static_cast<int64_t>(j.effects.volume));
   e.BeginList("incident_cells");
   for (int64_t c : cells) e.Int("", c);
-  e.End().End();
+  e.End();
+  // The other effects (docs/effects.md), encoded only when set so that earlier keys stay valid.
+  if (!j.effects.transmission) e.Bool("transmission", false);
+  if (!j.effects.pairs.empty()) {
+    std::vector<int64_t> pair_cells;
+    for (const thread::ThreadEffects::Pair& p : j.effects.pairs)
+      pair_cells.push_back(static_cast<int64_t>(thread::internal::IncidentBin(g, p.wi)) *
+                               static_cast<int64_t>(g.outgoing_bins()) +
+                           thread::internal::OutgoingBin(g, p.wo));
+    std::sort(pair_cells.begin(), pair_cells.end());
+    pair_cells.erase(std::unique(pair_cells.begin(), pair_cells.end()), pair_cells.end());
+    e.BeginList("pair_cells");
+    for (int64_t c : pair_cells) e.Int("", c);
+    e.End();
+  }
+  if (j.effects.rgb) {
+    e.BeginList("rgb_weights");
+    for (double w : j.effects.rgb->weights) e.Double("", w);
+    e.End();
+  }
+  e.End();
   e.BeginRecord("accuracy")
       .Int("photons", static_cast<int64_t>(j.accuracy.photons))
       .Double("target_error", j.accuracy.target_error + 0.0)
