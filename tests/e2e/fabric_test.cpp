@@ -132,6 +132,29 @@ TEST_F(FabricServiceTest, ConcurrentFabricJobsComputeTheirSharedThreadOnce) {
   EXPECT_GE(stats.joins() + stats.hits(), 1);
 }
 
+TEST_F(FabricServiceTest, CancelStopsARunningFabricJob) {
+  // 36 tasks of one incident cell each (8000 rays): long enough to be cancelled while it runs.
+  const Job j = Submit(stub(), FabricSpec(6000, 8000, 10));
+  const bool running = PollUntil(
+      [&] {
+        const Job g = GetJob(stub(), j.name());
+        return (g.state() == Job::RUNNING && g.progress().tasks_done() >= 1) || IsTerminal(g);
+      },
+      std::chrono::seconds(240));
+  ASSERT_TRUE(running);
+  ASSERT_EQ(GetJob(stub(), j.name()).state(), Job::RUNNING);
+  weft::v1::CancelJobRequest req;
+  req.set_name(j.name());
+  Job cancelled;
+  auto c = Ctx();
+  ASSERT_TRUE(stub().CancelJob(c.get(), req, &cancelled).ok());
+  EXPECT_EQ(cancelled.state(), Job::CANCELLED);
+  // It stays cancelled, with tasks left undone, and nothing runs on for it.
+  const Job later = WatchToEnd(stub(), j.name(), 60).back().job();
+  EXPECT_EQ(later.state(), Job::CANCELLED);
+  EXPECT_LT(later.progress().tasks_done(), later.progress().tasks_total());
+}
+
 TEST_F(FabricServiceTest, BadFabricSpecsNameTheField) {
   grpc::Status s;
   auto bad = FabricSpec(6000, 256, 9);
