@@ -162,24 +162,30 @@ thread::ThreadJob ThreadJobFor(const Options& o, double res) {
   return Must(convert::ThreadJobFromProto(spec), "thread job").job;
 }
 
+// The projected solid angle of every (incident, outgoing) cell, and R, T with their errors, of a
+// thread result's FractionRows or a fabric result's FabricFractions (same field names).
+template <class Fractions>
+void FillWeightsAndFractions(const BrdfGrid& g, const std::vector<Fractions>& fractions, Quantities* q) {
+  q->weight.resize(g.incident_bins() * g.outgoing_bins());
+  for (size_t ib = 0; ib < g.incident_bins(); ++ib)
+    for (size_t to = 0; to < g.theta_out.bins(); ++to)
+      for (size_t po = 0; po < g.phi_out.bins(); ++po)
+        q->weight[ib * g.outgoing_bins() + to * g.phi_out.bins() + po] = fabric::ProjectedSolidAngle(
+            g.theta_out.edges()[to], g.theta_out.edges()[to + 1], g.phi_out.edges()[po + 1] - g.phi_out.edges()[po]);
+  for (const auto& f : fractions) {
+    q->R.push_back(f.reflected);
+    q->R_se.push_back(f.reflected_se);
+    q->T.push_back(f.transmitted);
+    q->T_se.push_back(f.transmitted_se);
+  }
+}
+
 Quantities ThreadQuantities(const thread::ThreadResult& r) {
   Quantities q;
   q.table = r.volume;
   q.table_se = r.volume_se;
   q.bands = r.bands();
-  const BrdfGrid& g = r.grid;
-  q.weight.resize(g.incident_bins() * g.outgoing_bins());
-  for (size_t ib = 0; ib < g.incident_bins(); ++ib)
-    for (size_t to = 0; to < g.theta_out.bins(); ++to)
-      for (size_t po = 0; po < g.phi_out.bins(); ++po)
-        q.weight[ib * g.outgoing_bins() + to * g.phi_out.bins() + po] = fabric::ProjectedSolidAngle(
-            g.theta_out.edges()[to], g.theta_out.edges()[to + 1], g.phi_out.edges()[po + 1] - g.phi_out.edges()[po]);
-  for (const auto& f : r.fractions) {
-    q.R.push_back(f.reflected);
-    q.R_se.push_back(f.reflected_se);
-    q.T.push_back(f.transmitted);
-    q.T_se.push_back(f.transmitted_se);
-  }
+  FillWeightsAndFractions(r.grid, r.fractions, &q);
   q.self_error = r.volume_error;
   return q;
 }
@@ -252,19 +258,7 @@ Quantities FabricQuantities(const fabric::FabricMcResult& r) {
   q.table = r.value;
   q.table_se = r.se;
   q.bands = r.bands();
-  const BrdfGrid& g = r.grid;
-  q.weight.resize(g.incident_bins() * g.outgoing_bins());
-  for (size_t ib = 0; ib < g.incident_bins(); ++ib)
-    for (size_t to = 0; to < g.theta_out.bins(); ++to)
-      for (size_t po = 0; po < g.phi_out.bins(); ++po)
-        q.weight[ib * g.outgoing_bins() + to * g.phi_out.bins() + po] = fabric::ProjectedSolidAngle(
-            g.theta_out.edges()[to], g.theta_out.edges()[to + 1], g.phi_out.edges()[po + 1] - g.phi_out.edges()[po]);
-  for (const auto& f : r.fractions) {
-    q.R.push_back(f.reflected);
-    q.R_se.push_back(f.reflected_se);
-    q.T.push_back(f.transmitted);
-    q.T_se.push_back(f.transmitted_se);
-  }
+  FillWeightsAndFractions(r.grid, r.fractions, &q);
   double worst = 0;
   BrdfMetadata meta;
   auto t = r.ToTable(meta);
