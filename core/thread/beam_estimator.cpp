@@ -257,8 +257,10 @@ StatusOr<VolumeRun> RunBeam(const ThreadJob& job, const ThreadModel& model,
         for (size_t bnd = 0; bnd < K; ++bnd) {
           if (acc[bnd] == 0) continue;
           const size_t idx = static_cast<size_t>(c) * K + bnd;
-          std::atomic_ref<long long>(S1[idx]).fetch_add(std::llround(acc[bnd] * kQ1), std::memory_order_relaxed);
-          std::atomic_ref<long long>(S2[idx]).fetch_add(std::llround(acc[bnd] * acc[bnd] * kQ2),
+          // Weights are >= 0: x + 0.5 truncated is round-half-up (inline; llround is a libm call).
+          std::atomic_ref<long long>(S1[idx]).fetch_add(static_cast<long long>(acc[bnd] * kQ1 + 0.5),
+                                                        std::memory_order_relaxed);
+          std::atomic_ref<long long>(S2[idx]).fetch_add(static_cast<long long>(acc[bnd] * acc[bnd] * kQ2 + 0.5),
                                                         std::memory_order_relaxed);
         }
       }
