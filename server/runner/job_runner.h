@@ -123,6 +123,8 @@ std::unique_ptr<JobRunner> MakeJobRunner(RunnerOptions options = {});
 StatusOr<JobOutputs> RunJobInProcess(const PreparedJob& job, int threads = 1);
 
 // The model version that is part of every cache key: a new engine never serves an old result.
-inline constexpr char kServiceModelVersion[] = "weft 0.1.0 thread-engine 1; weftd tasks 1";
+// thread-engine 2: the one transport walk (core/transport/walk.h) and tally roulette change the
+// random sequence, so results of version 1 must not be served.
+inline constexpr char kServiceModelVersion[] = "weft 0.1.0 thread-engine 2; weftd tasks 1";
 
 }  // namespace weft::server
