@@ -93,7 +93,8 @@ struct BeamBatch {
 
 StatusOr<VolumeRun> RunBeam(const ThreadJob& job, const ThreadModel& model,
                             const std::vector<uint8_t>& selected, const std::vector<uint8_t>& cells,
-                            uint64_t task_offset, RunClock& clock) {
+                            uint64_t task_offset, RunClock& clock, const BeamState* resume,
+                            const std::function<void(const BeamState&, bool)>* on_round) {
   const VolumeOrder order =
       job.effects.volume == VolumeEffect::kSingle ? VolumeOrder::kSingle : VolumeOrder::kMultiple;
   auto tracer_or = ThreadTracer::Create(model, order);
@@ -165,8 +166,13 @@ StatusOr<VolumeRun> RunBeam(const ThreadJob& job, const ThreadModel& model,
   }
   // The table's sums in fixed point (see the tally below): 2^-28 and 2^-24 resolution.
   constexpr double kQ1 = 268435456.0, kQ2 = 16777216.0;
-  std::vector<long long> S1(n_in * n_out * K, 0), S2(n_in * n_out * K, 0);
-  std::vector<uint64_t> tallies(n_in * n_out, 0);  // records per cell (VolumeRun::cell_tallies)
+  BeamState st;  // the loop's state (checkpoints: ThreadJob::on_beam_round)
+  std::vector<long long>& S1 = st.s1;
+  std::vector<long long>& S2 = st.s2;
+  std::vector<uint64_t>& tallies = st.tallies;  // records per cell (VolumeRun::cell_tallies)
+  S1.assign(n_in * n_out * K, 0);
+  S2.assign(n_in * n_out * K, 0);
+  tallies.assign(n_in * n_out, 0);
   auto work = [&](int task, uint64_t round) {
     BeamBatch out;
     out.frac.assign(n_alpha * K * 9, 0.0);
@@ -286,9 +292,25 @@ StatusOr<VolumeRun> RunBeam(const ThreadJob& job, const ThreadModel& model,
   };
 
   VolumeRun run;
-  std::vector<double> frac(n_alpha * K * 9, 0.0);
-  std::vector<uint64_t> frac_n(n_alpha, 0);
-  std::vector<double> cross(n_cross * n_cross * K * 2, 0.0);
+  std::vector<double>& frac = st.frac;
+  std::vector<uint64_t>& frac_n = st.frac_n;
+  std::vector<double>& cross = st.cross;
+  frac.assign(n_alpha * K * 9, 0.0);
+  frac_n.assign(n_alpha, 0);
+  cross.assign(n_cross * n_cross * K * 2, 0.0);
+  uint64_t first_round = 0;
+  if (resume) {
+    // Exactly the state after resume->rounds rounds of this same run (sizes and round count).
+    if (resume->rounds_total != rounds || resume->rounds == 0 || resume->rounds >= rounds ||
+        resume->s1.size() != S1.size() || resume->s2.size() != S2.size() ||
+        resume->tallies.size() != tallies.size() || resume->frac.size() != frac.size() ||
+        resume->frac_n.size() != frac_n.size() || resume->cross.size() != cross.size())
+      return InvalidArgument("beam_resume", "the saved state does not belong to this job (sizes or rounds differ)");
+    st = *resume;
+    run.counters = resume->counters;
+    run.photons = resume->photons;
+    first_round = resume->rounds;
+  }
   auto merge = [&](BeamBatch&& b) {
     for (size_t i = 0; i < frac.size(); ++i) frac[i] += b.frac[i];
     for (size_t i = 0; i < n_alpha; ++i) frac_n[i] += b.frac_n[i];
@@ -327,10 +349,18 @@ StatusOr<VolumeRun> RunBeam(const ThreadJob& job, const ThreadModel& model,
     run.error = EnergyWeightedError(g, K, run.value, run.se, nullptr);
   };
 
-  for (uint64_t round = 0; round < rounds; ++round) {
+  for (uint64_t round = first_round; round < rounds; ++round) {
     RunRound(job.threads, S, round, work, merge);
     finish();
-    if (AfterRound(job, clock, run.photons, budget, run.error, &run)) break;
+    const bool stop = AfterRound(job, clock, run.photons, budget, run.error, &run);
+    if (on_round && *on_round && round + 1 < rounds) {
+      st.rounds = round + 1;
+      st.rounds_total = rounds;
+      st.counters = run.counters;
+      st.photons = run.photons;
+      (*on_round)(st, stop);
+    }
+    if (stop) break;
   }
   finish();
   run.cell_tallies = std::move(tallies);

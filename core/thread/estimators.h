@@ -6,6 +6,7 @@
 
 #include <atomic>
 #include <chrono>
+#include <functional>
 #include <thread>
 #include <vector>
 
@@ -61,9 +62,12 @@ void RunRound(int threads, int tasks, uint64_t round, Work& work, Merge& merge) 
 
 // `selected`: per incident bin, the bins to fill. `cells`: per table cell (ib * n_out + ob), the
 // cells to tally and output (effects.pairs); empty: every cell of the selected incident bins.
+// RunBeam: `resume` (optional) continues the round loop from a saved state; `on_round` (optional)
+// gets the state after every round but the last (ThreadJob::beam_resume / on_beam_round).
 StatusOr<VolumeRun> RunBeam(const ThreadJob& job, const ThreadModel& model,
                             const std::vector<uint8_t>& selected, const std::vector<uint8_t>& cells,
-                            uint64_t task_offset, RunClock& clock);
+                            uint64_t task_offset, RunClock& clock, const BeamState* resume = nullptr,
+                            const std::function<void(const BeamState&, bool)>* on_round = nullptr);
 StatusOr<VolumeRun> RunVsf(const ThreadJob& job, const ThreadModel& model,
                            const std::vector<uint8_t>& selected, const std::vector<uint8_t>& cells,
                            uint64_t task_offset, RunClock& clock);

@@ -369,9 +369,12 @@ StatusOr<ThreadResult> RunThreadJob(const ThreadJob& job) {
   res.volume_se.assign(res.volume.size(), 0.0);
   res.alpha_bins = static_cast<int>(job.grid.theta_out.bins());
   if (job.effects.volume != VolumeEffect::kNone) {
+    // Checkpoint hooks (beam_resume, on_beam_round): kBeam over all bands at once only.
+    const bool hooks = job.spectral == SpectralMode::kShared || K == 1;
     auto run_part = [&](const ThreadModel& m, uint64_t task_offset) {
       return job.estimator == Estimator::kBeam
-                 ? internal::RunBeam(job, m, res.incident_selected, cells, task_offset, clock)
+                 ? internal::RunBeam(job, m, res.incident_selected, cells, task_offset, clock,
+                                     hooks ? job.beam_resume : nullptr, hooks ? &job.on_beam_round : nullptr)
                  : internal::RunVsf(job, m, res.incident_selected, cells, task_offset, clock);
     };
     std::vector<std::pair<size_t, internal::VolumeRun>> parts;  // (first band, run)

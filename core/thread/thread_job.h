@@ -84,6 +84,20 @@ struct ThreadProgress {
   double elapsed_s = 0, eta_s = 0;
 };
 
+// kBeam, shared spectral sampling (or one band): the estimator's exact state after `rounds` rounds
+// (fixed-point sums, per-photon records, the double sums merged in round order, counters). Resuming
+// the round loop from it reproduces the uninterrupted run bit for bit (checkpoints of a running
+// service task, docs/server.md). Layouts are RunBeam's (core/thread/beam_estimator.cpp).
+struct BeamState {
+  uint64_t rounds = 0, rounds_total = 0;  // rounds done / of the run
+  std::vector<long long> s1, s2;          // table sums, 2^-28 and 2^-24 fixed point
+  std::vector<uint64_t> tallies;          // records per cell
+  std::vector<double> frac, cross;        // R/T/A sums per alpha bin, cross-section sums
+  std::vector<uint64_t> frac_n;           // photons per alpha bin
+  TraceCounters counters;
+  uint64_t photons = 0;
+};
+
 struct ThreadJob {
   ThreadModel model;
   BrdfGrid grid = BrdfGrid::ThreadGrid(9, 36);  // must cover theta_in [0, pi], theta_out [0, pi/2]
@@ -109,6 +123,12 @@ struct ThreadJob {
   double tally_roulette = 0.01;
   std::function<void(const ThreadProgress&)> progress;  // between rounds, calling thread
   const std::atomic<bool>* cancel = nullptr;            // polled between rounds
+  // kBeam with kShared (or one band) only; ignored otherwise (those restart from scratch).
+  // beam_resume: continue from this state (InvalidArgument "beam_resume" if it does not fit the
+  // job). on_beam_round: called on the calling thread after every round but the last, with the
+  // state and whether the run stops there (cancel); the state is valid during the call only.
+  const BeamState* beam_resume = nullptr;
+  std::function<void(const BeamState&, bool stopping)> on_beam_round;
 
   Status Validate() const;
 };

@@ -41,6 +41,18 @@ struct TaskOutcome {
 // Progress inside a running task: photons traced so far by it.
 using TaskProgressFn = std::function<void(uint64_t photons_done)>;
 
+// Checkpoints inside a running task (docs/server.md, "Checkpoints inside a task"). `resume`: the
+// task's last saved checkpoint (empty: start from scratch; a checkpoint that does not belong to
+// the task is ignored, the task then starts from scratch). `save(checkpoint, photons_done)`: called
+// from the calling thread at most every `interval_s` seconds of the task's run, and once more when
+// the task stops because should_stop returned true (so a graceful shutdown can requeue it with
+// its latest state). Resuming from any saved checkpoint gives the uninterrupted task's bytes.
+struct TaskCheckpointing {
+  std::string resume;
+  double interval_s = 2.0;
+  std::function<void(const std::string& checkpoint, uint64_t photons_done)> save;
+};
+
 // One (incident cell, band) slice of a result for the slice cache (server/runner/slice_cache.h):
 // ResultCache entry (key, ResultSlot{cell, 0}).
 struct CacheSlice {
@@ -83,6 +95,12 @@ class PreparedJob {
   // `progress` (optional) is called from the calling thread between rounds.
   virtual StatusOr<TaskOutcome> RunTask(int32_t index, const std::function<bool()>& should_stop,
                                         const TaskProgressFn& progress) const = 0;
+  // The same with checkpoints (see TaskCheckpointing). Jobs without in-task checkpoints (fabric,
+  // kVsf, independent bands, the slice cache's planned jobs) run from scratch and never save.
+  virtual StatusOr<TaskOutcome> RunTask(int32_t index, const std::function<bool()>& should_stop,
+                                        const TaskProgressFn& progress, const TaskCheckpointing& /*ckpt*/) const {
+    return RunTask(index, should_stop, progress);
+  }
   // The combined error of finished tasks' errors (for progress), 0 if none known.
   virtual double CombinedError(const std::vector<double>& task_errors) const = 0;
   // REQUIRES tallies.size() == task_count(), tallies[i] from RunTask(i) (empty: the task was

@@ -44,6 +44,8 @@ class ThreadPreparedJob final : public PreparedJob,
   uint64_t photons_planned() const override { return conv_.job.accuracy.photons; }
   StatusOr<TaskOutcome> RunTask(int32_t index, const std::function<bool()>& should_stop,
                                 const TaskProgressFn& progress) const override;
+  StatusOr<TaskOutcome> RunTask(int32_t index, const std::function<bool()>& should_stop,
+                                const TaskProgressFn& progress, const TaskCheckpointing& ckpt) const override;
   double CombinedError(const std::vector<double>& task_errors) const override;
   StatusOr<JobOutputs> Finalize(const std::vector<std::string>& tallies) const override;
   const SliceableJob* sliceable() const override { return sliceable_ ? this : nullptr; }
@@ -59,8 +61,9 @@ class ThreadPreparedJob final : public PreparedJob,
   const thread::ThreadJob& job() const { return conv_.job; }
   uint64_t photons_per_task() const { return opt_.photons_per_task; }
   // Runs `job` (a copy of job() with a budget, seed, bands and directions of one task) as a task.
+  // `ckpt` (optional): in-task checkpoints (kBeam with shared bands; others ignore it).
   StatusOr<TaskOutcome> RunPart(thread::ThreadJob job, const std::function<bool()>& should_stop,
-                                const TaskProgressFn& progress) const;
+                                const TaskProgressFn& progress, const TaskCheckpointing* ckpt = nullptr) const;
   // The result's EXR and summary; `tasks` goes to the summary's run fields with `extra`.
   StatusOr<JobOutputs> Outputs(const thread::ThreadResult& r, int32_t tasks,
                                const std::vector<std::pair<std::string, std::string>>& extra) const;

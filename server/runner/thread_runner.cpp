@@ -16,6 +16,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <optional>
 #include <sstream>
 #include <thread>
 
@@ -25,6 +26,7 @@
 #include "core/thread/estimators.h"
 #include "proto/convert/thread_convert.h"
 #include "server/cache/canonical.h"
+#include "server/runner/beam_checkpoint.h"
 #include "server/runner/job_runner.h"
 #include "server/runner/thread_prepared_job.h"
 #include "server/runner/thread_tally.h"
@@ -214,15 +216,20 @@ Status ThreadPreparedJob::Init() {
 
 StatusOr<TaskOutcome> ThreadPreparedJob::RunTask(int32_t index, const std::function<bool()>& should_stop,
                                                  const TaskProgressFn& progress) const {
+  return RunTask(index, should_stop, progress, TaskCheckpointing{});
+}
+
+StatusOr<TaskOutcome> ThreadPreparedJob::RunTask(int32_t index, const std::function<bool()>& should_stop,
+                                                 const TaskProgressFn& progress, const TaskCheckpointing& ckpt) const {
   if (index < 0 || index >= split_.tasks) return InvalidArgument("index", "no such task");
   thread::ThreadJob job = conv_.job;
   job.accuracy.photons = split_.Budget(index, conv_.job.accuracy.photons);
   job.seed = TaskSeed(conv_.job.seed, 0, index);
-  return RunPart(std::move(job), should_stop, progress);
+  return RunPart(std::move(job), should_stop, progress, &ckpt);
 }
 
 StatusOr<TaskOutcome> ThreadPreparedJob::RunPart(thread::ThreadJob job, const std::function<bool()>& should_stop,
-                                                 const TaskProgressFn& progress) const {
+                                                 const TaskProgressFn& progress, const TaskCheckpointing* ckpt) const {
   job.accuracy.target_error = 0;   // the job-level target and budget are the service's (job_runner.h)
   job.accuracy.time_budget_s = 0;
   job.effects.surface = false;     // computed once in Finalize
@@ -233,8 +240,28 @@ StatusOr<TaskOutcome> ThreadPreparedJob::RunPart(thread::ThreadJob job, const st
     if (should_stop && should_stop()) stop.store(true);
     if (progress) progress(p.photons_done);
   };
+  // In-task checkpoints (the task's accuracy is photons only, so it is deterministic): resume
+  // from the saved round state, save it every interval_s and when stopped.
+  std::optional<thread::BeamState> resume;
+  auto last_save = std::chrono::steady_clock::now();
+  if (ckpt && !ckpt->resume.empty()) {
+    resume = DecodeBeamCheckpoint(ckpt->resume, job.seed, job.accuracy.photons);
+    if (resume) job.beam_resume = &*resume;
+  }
+  if (ckpt && ckpt->save) {
+    job.on_beam_round = [&](const thread::BeamState& st, bool stopping) {
+      const auto now = std::chrono::steady_clock::now();
+      if (!stopping && std::chrono::duration<double>(now - last_save).count() < ckpt->interval_s) return;
+      last_save = now;
+      ckpt->save(EncodeBeamCheckpoint(st, job.seed, job.accuracy.photons), st.photons);
+    };
+  }
   const auto t0 = std::chrono::steady_clock::now();
   auto r = thread::RunThreadJob(job);
+  if (!r.ok() && r.status().code() == StatusCode::kInvalidArgument && job.beam_resume) {
+    job.beam_resume = nullptr;  // a checkpoint that does not fit: from scratch (same result)
+    r = thread::RunThreadJob(job);
+  }
   if (!r.ok()) return r.status();
   TaskOutcome out;
   out.photons = r->photons_launched;

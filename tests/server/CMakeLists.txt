@@ -9,3 +9,4 @@ weft_test(job_store_model_test SOURCES job_store_model_test.cpp LIBS weft_store)
 # The slice cache (issue 7): below the service, and through JobManager in-process.
 weft_test(slice_cache_test SOURCES slice_cache_test.cpp LIBS weft_runner weft_cache weft_spec weft_test_support)
 weft_test(slice_service_test SOURCES slice_service_test.cpp LIBS weft_service weft_spec weft_io)
+weft_test(task_checkpoint_test SOURCES task_checkpoint_test.cpp LIBS weft_runner weft_spec)
