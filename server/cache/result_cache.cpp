@@ -15,6 +15,8 @@ constexpr Migration kMigrations[] = {
     {1, "result entries per (cache key, direction, band)",
      "CREATE TABLE entries (cache_key TEXT NOT NULL, direction INTEGER NOT NULL, band INTEGER NOT NULL,"
      " photons INTEGER NOT NULL, digest TEXT NOT NULL, PRIMARY KEY (cache_key, direction, band));"},
+    {2, "packs: blobs of many slots of one key",
+     "CREATE TABLE packs (cache_key TEXT NOT NULL, digest TEXT NOT NULL, PRIMARY KEY (cache_key, digest));"},
 };
 
 Status ValidateIndices(std::span<const int32_t> v, const char* field) {
@@ -46,7 +48,7 @@ std::string CacheLookup::ToString() const {
 std::string ResultCacheStats::ToString() const {
   return "ResultCacheStats{entries=" + std::to_string(entries) + " slot_hits=" + std::to_string(slot_hits) +
          " slot_partial=" + std::to_string(slot_partial) + " slot_misses=" + std::to_string(slot_misses) +
-         " stores=" + std::to_string(stores) + " dropped=" + std::to_string(dropped) + "}";
+         " packs=" + std::to_string(packs) + " stores=" + std::to_string(stores) + " dropped=" + std::to_string(dropped) + "}";
 }
 
 ResultCache::ResultCache(std::unique_ptr<SqliteDb> index, BlobStore* blobs) : index_(std::move(index)), blobs_(blobs) {}
@@ -69,6 +71,11 @@ StatusOr<std::unique_ptr<ResultCache>> ResultCache::Open(const std::string& dir,
   StatusOr<bool> row = q->Step();
   if (!row.ok()) return row.status();
   cache->stats_.entries = q->ColumnInt(0);
+  q = cache->index_->Prepare("SELECT COUNT(*) FROM packs");
+  if (!q.ok()) return q.status();
+  row = q->Step();
+  if (!row.ok()) return row.status();
+  cache->stats_.packs = q->ColumnInt(0);
   return cache;
 }
 
@@ -173,6 +180,61 @@ Status ResultCache::Store(const std::string& cache_key, ResultSlot slot, int64_t
 StatusOr<std::string> ResultCache::Payload(const std::string& digest) const {
   if (!IsSha256Hex(digest)) return InvalidArgument("digest", "must be 64 lowercase hex characters");
   return blobs_->Get(digest);
+}
+
+Status ResultCache::StorePack(const std::string& cache_key, std::string_view payload) {
+  if (!IsSha256Hex(cache_key)) return InvalidArgument("cache_key", "must be 64 lowercase hex characters");
+  StatusOr<std::string> digest = blobs_->Put(payload);
+  if (!digest.ok()) return digest.status();
+  std::lock_guard<std::mutex> lock(mu_);
+  stats_.stores += 1;
+  StatusOr<Stmt> up = index_->Prepare("INSERT OR IGNORE INTO packs(cache_key, digest) VALUES(?,?)");
+  if (!up.ok()) return up.status();
+  up->BindText(1, cache_key).BindText(2, *digest);
+  WEFT_RETURN_IF_ERROR(up->Run());
+  if (index_->Changes() > 0) stats_.packs += 1;
+  return Status::Ok();
+}
+
+StatusOr<std::vector<ResultCache::Pack>> ResultCache::Packs(const std::string& cache_key) {
+  if (!IsSha256Hex(cache_key)) return InvalidArgument("cache_key", "must be 64 lowercase hex characters");
+  std::vector<std::string> digests;
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    StatusOr<Stmt> q = index_->Prepare("SELECT digest FROM packs WHERE cache_key = ? ORDER BY rowid");
+    if (!q.ok()) return q.status();
+    q->BindText(1, cache_key);
+    for (;;) {
+      StatusOr<bool> row = q->Step();
+      if (!row.ok()) return row.status();
+      if (!*row) break;
+      digests.push_back(q->ColumnText(0));
+    }
+  }
+  std::vector<Pack> out;
+  std::vector<std::string> stale;
+  for (std::string& d : digests) {  // outside our lock: the blob store is thread-safe
+    StatusOr<std::string> payload = blobs_->Get(d);
+    if (!payload.ok()) {
+      const StatusCode c = payload.status().code();
+      if (c != StatusCode::kNotFound && c != StatusCode::kDataLoss) return payload.status();
+      stale.push_back(d);
+      continue;
+    }
+    out.push_back(Pack{std::move(d), std::move(*payload)});
+  }
+  std::lock_guard<std::mutex> lock(mu_);
+  for (const std::string& d : stale) {
+    StatusOr<Stmt> del = index_->Prepare("DELETE FROM packs WHERE cache_key = ? AND digest = ?");
+    if (!del.ok()) return del.status();
+    del->BindText(1, cache_key).BindText(2, d);
+    WEFT_RETURN_IF_ERROR(del->Run());
+    if (index_->Changes() > 0) {
+      stats_.packs -= 1;
+      stats_.dropped += 1;
+    }
+  }
+  return out;
 }
 
 ResultCacheStats ResultCache::Stats() const {

@@ -62,6 +62,7 @@ struct CacheLookup {
 
 struct ResultCacheStats {
   int64_t entries = 0;        // slots indexed now
+  int64_t packs = 0;          // packs indexed now
   int64_t slot_hits = 0;      // counters since open, per requested slot
   int64_t slot_partial = 0;
   int64_t slot_misses = 0;
@@ -87,6 +88,18 @@ class ResultCache {
   // The verified payload of an entry by its digest (as Lookup returned it), from the BlobStore:
   // NotFound if evicted, DataLoss if corrupt (then dropped by the store).
   StatusOr<std::string> Payload(const std::string& digest) const;
+
+  // Packs: blobs that hold many slots of one key at once (the slice cache stores one per band and
+  // job, slice_cache.h), indexed by (cache_key, digest) only; what a pack holds is the caller's
+  // encoding. StorePack stores one (storing the same bytes again changes nothing); Packs returns
+  // the verified payloads of a key's packs in the order they were first stored, dropping (and
+  // counting in `dropped`) those whose blob was evicted or is corrupt.
+  struct Pack {
+    std::string digest;
+    std::string payload;
+  };
+  Status StorePack(const std::string& cache_key, std::string_view payload);
+  StatusOr<std::vector<Pack>> Packs(const std::string& cache_key);
 
   ResultCacheStats Stats() const;
 

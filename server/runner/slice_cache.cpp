@@ -28,6 +28,8 @@ StatusOr<SliceDecision> PlanFromSlices(const PreparedJob& job, ResultCache& cach
   for (size_t i = 0; i < cells.size(); ++i) cell_index[cells[i]] = i;
   const int32_t band0 = 0;
   for (size_t b = 0; b < keys.size(); ++b) {
+    // Slots stored one per blob (before packs; still served), then the key's packs: per cell, the
+    // slice with the most photons (the first one stored among equals).
     auto look = cache.Lookup(keys[b], cells, std::span<const int32_t>(&band0, 1), static_cast<int64_t>(target));
     if (!look.ok()) return look.status();
     for (auto* list : {&look->hits, &look->partial})
@@ -41,6 +43,40 @@ StatusOr<SliceDecision> PlanFromSlices(const PreparedJob& job, ResultCache& cach
         found[cell_index[e.slot.direction]][b] =
             CachedSlice{e.slot.direction, static_cast<int32_t>(b), e.digest, std::move(t).value()};
       }
+    auto packs = cache.Packs(keys[b]);
+    if (!packs.ok()) return packs.status();
+    // Choose first from the indexes, then decode only the chosen slices.
+    struct Pick {
+      const ResultCache::Pack* pack = nullptr;
+      SlicePackEntry entry;
+    };
+    std::vector<Pick> pick(cells.size());
+    for (const ResultCache::Pack& p : *packs) {
+      auto index = DecodeSlicePackIndex(p.payload);
+      if (!index.ok()) {
+        spdlog::warn("slice cache: pack {} of key {} does not decode ({}); not used", p.digest.substr(0, 12),
+                     keys[b].substr(0, 12), index.status().ToString());
+        continue;
+      }
+      for (const SlicePackEntry& e : *index) {
+        auto at = cell_index.find(e.cell);
+        if (at == cell_index.end()) continue;
+        const auto& f = found[at->second][b];
+        const uint64_t have = pick[at->second].pack ? pick[at->second].entry.photons : f ? f->tally.photons : 0;
+        if (e.photons > have) pick[at->second] = Pick{&p, e};
+      }
+    }
+    for (size_t c = 0; c < cells.size(); ++c) {
+      if (pick[c].pack == nullptr) continue;
+      const Pick& k = pick[c];
+      auto t = DecodeSliceTally(k.pack->payload.substr(k.entry.offset, k.entry.size));
+      if (!t.ok() || t->photons != k.entry.photons) {
+        spdlog::warn("slice cache: cell {} in pack {} of key {} does not decode; recomputing it", cells[c],
+                     k.pack->digest.substr(0, 12), keys[b].substr(0, 12));
+        continue;
+      }
+      found[c][b] = CachedSlice{cells[c], static_cast<int32_t>(b), k.pack->digest, std::move(t).value()};
+    }
   }
   std::vector<CachedSlice> cached;
   for (size_t c = 0; c < cells.size(); ++c)
@@ -55,7 +91,7 @@ StatusOr<SliceDecision> PlanFromSlices(const PreparedJob& job, ResultCache& cach
       pc->set_band(found[c][b]->band);
       pc->set_digest(found[c][b]->digest);
       pc->set_photons(found[c][b]->tally.photons);
-      cached.push_back(*found[c][b]);
+      cached.push_back(std::move(*found[c][b]));  // photons (read by GroupSliceRuns below) stay
     }
   if (cached.empty()) return d;  // nothing to reuse: the job runs as it is (kUncached)
   // Every slot cached by this very job (same cache key): its result blobs were lost (evicted or
@@ -88,13 +124,18 @@ StatusOr<std::shared_ptr<const PreparedJob>> RestoreSlicePlan(const PreparedJob&
   if (s == nullptr)
     return FailedPrecondition("the job was planned from the slice cache but this server cannot slice it; resubmit");
   std::vector<CachedSlice> cached;
+  std::map<std::string, std::string> blobs;  // digest -> verified bytes (a pack serves many slots)
   for (const auto& c : plan.cached()) {
     const std::string where = ResultSlot{c.cell(), c.band()}.ToString();
-    auto bytes = cache.Payload(c.digest());
-    if (!bytes.ok())
-      return DataLoss("cached slice " + where + " that the job was planned with is no longer stored intact (" +
-                      bytes.status().ToString() + "); resubmit the job");
-    auto t = DecodeSliceTally(*bytes);
+    auto at = blobs.find(c.digest());
+    if (at == blobs.end()) {
+      auto bytes = cache.Payload(c.digest());
+      if (!bytes.ok())
+        return DataLoss("cached slice " + where + " that the job was planned with is no longer stored intact (" +
+                        bytes.status().ToString() + "); resubmit the job");
+      at = blobs.emplace(c.digest(), std::move(bytes).value()).first;
+    }
+    auto t = IsSlicePack(at->second) ? SliceFromPack(at->second, c.cell()) : DecodeSliceTally(at->second);
     if (!t.ok()) return DataLoss("cached slice " + where + ": " + t.status().message() + "; resubmit the job");
     if (t->photons != c.photons()) return DataLoss("cached slice " + where + ": photon count changed; resubmit");
     cached.push_back(CachedSlice{c.cell(), c.band(), c.digest(), std::move(t).value()});
@@ -103,9 +144,14 @@ StatusOr<std::shared_ptr<const PreparedJob>> RestoreSlicePlan(const PreparedJob&
 }
 
 Status StoreSlices(ResultCache& cache, const std::vector<CacheSlice>& slices) {
+  // One pack per slice key (band) holding all of its cells.
+  std::map<std::string, std::vector<SlicePackItem>> by_key;
+  for (const CacheSlice& s : slices)
+    by_key[s.key].push_back(SlicePackItem{s.cell, static_cast<uint64_t>(s.photons), s.payload});
   Status first = Status::Ok();
-  for (const CacheSlice& s : slices) {
-    Status st = cache.Store(s.key, ResultSlot{s.cell, 0}, s.photons, s.payload);
+  for (auto& [key, items] : by_key) {
+    auto pack = EncodeSlicePack(std::move(items));
+    Status st = pack.ok() ? cache.StorePack(key, *pack) : pack.status();
     if (!st.ok() && first.ok()) first = st;
   }
   return first;

@@ -3,10 +3,15 @@
 // missing, and one asking for more photons than cached continues from the cached tallies with new,
 // independent random streams. docs/server.md ("Cache") and docs/service-storage.md explain it.
 //
-// A slice is (slice key, incident cell) in a ResultCache (band index 0): the slice key is the hash
-// of everything that affects one band's volume estimate except the selection and the photon budget
-// (thread_runner.cpp); the payload is a SliceTally (thread_slices.h). Accuracy is counted in
-// photons: a slice with at least the job's photon budget serves it.
+// A slice is (slice key, incident cell): the slice key is the hash of everything that affects one
+// band's volume estimate except the selection and the photon budget (thread_runner.cpp); the
+// payload is a SliceTally (thread_slices.h). A finished job stores its slices as one pack per slice
+// key (all its cells of that band in one blob, ResultCache::StorePack), so a full-size job costs one
+// blob and one index row per band; the accounting stays per slot: a lookup reads the key's packs'
+// indexes, takes per requested cell the slice with the most photons and decodes only those. Slots
+// stored one per blob (ResultCache entries, band index 0; before packs) are still read. Accuracy is
+// counted in photons: a slice with at least the job's photon budget serves it. A plan's `digest`
+// names the blob holding the slice (a pack, or a one-slot blob).
 //
 // At submit, PlanFromSlices sorts the job's slots (requested cells x bands) into cached (enough
 // photons), partial (fewer) and missing, and decides:
@@ -37,8 +42,11 @@
 
 namespace weft::server {
 
-// Jobs with more slots than this skip the slice cache (a slot costs a blob and an index row).
-inline constexpr size_t kMaxSlicesPerJob = 4096;
+// Jobs with more slots than this skip the slice cache. A stored job costs one blob and one index
+// row per band (a pack, thread_slices.h), so the limit is the size of the plan stored with a
+// planned job (StoredJob.slice_plan: about 75 bytes per cached slot, ~10 MB at the limit) and the
+// plan's memory, not storage: 131,072 slots hold a 5-degree grid (2,592 incident cells) x 33 bands.
+inline constexpr size_t kMaxSlicesPerJob = size_t{1} << 17;
 
 struct CachedSlice {
   int32_t cell = 0;

@@ -1,6 +1,7 @@
 #include "server/runner/thread_slices.h"
 
 #include <algorithm>
+#include <climits>
 #include <cmath>
 #include <cstring>
 #include <map>
@@ -58,6 +59,65 @@ StatusOr<SliceTally> DecodeSliceTally(const std::string& bytes) {
   if (!r.Raw(s.origin.data(), n) || !r.done()) return bad;
   if (sum != s.photons || s.value.size() != s.se.size()) return bad;
   return s;
+}
+
+namespace {
+constexpr char kPackMagic[4] = {'W', 'T', 'P', '1'};
+}  // namespace
+
+bool IsSlicePack(const std::string& bytes) { return bytes.size() >= 4 && std::memcmp(bytes.data(), kPackMagic, 4) == 0; }
+
+StatusOr<std::string> EncodeSlicePack(std::vector<SlicePackItem> items) {
+  std::sort(items.begin(), items.end(), [](const SlicePackItem& a, const SlicePackItem& b) { return a.cell < b.cell; });
+  for (size_t i = 0; i < items.size(); ++i) {
+    if (items[i].cell < 0) return InvalidArgument("slice pack", "cell " + std::to_string(items[i].cell) + " is negative");
+    if (i > 0 && items[i].cell == items[i - 1].cell)
+      return InvalidArgument("slice pack", "cell " + std::to_string(items[i].cell) + " is listed twice");
+  }
+  ByteWriter w;
+  w.Raw(kPackMagic, 4);
+  w.U64(items.size());
+  for (const SlicePackItem& it : items) {
+    w.U64(static_cast<uint64_t>(it.cell));
+    w.U64(it.photons);
+    w.U64(it.tally.size());
+  }
+  for (const SlicePackItem& it : items) w.Raw(it.tally.data(), it.tally.size());
+  return w.Take();
+}
+
+StatusOr<std::vector<SlicePackEntry>> DecodeSlicePackIndex(const std::string& bytes) {
+  const Status bad = DataLoss("slice pack: truncated or malformed (" + std::to_string(bytes.size()) + " bytes)");
+  ByteReader r(bytes);
+  char magic[4];
+  uint64_t n = 0;
+  if (!r.Raw(magic, 4) || std::memcmp(magic, kPackMagic, 4) != 0 || !r.U64(&n) || n > bytes.size() / 24) return bad;
+  std::vector<SlicePackEntry> out(n);
+  size_t offset = 12 + 24 * n;
+  for (SlicePackEntry& e : out) {
+    uint64_t cell = 0, size = 0;
+    if (!r.U64(&cell) || !r.U64(&e.photons) || !r.U64(&size) || cell > INT32_MAX || size > bytes.size()) return bad;
+    e.cell = static_cast<int32_t>(cell);
+    e.offset = offset;
+    e.size = size;
+    offset += size;
+  }
+  if (offset != bytes.size()) return bad;
+  for (size_t i = 1; i < out.size(); ++i)
+    if (out[i].cell <= out[i - 1].cell) return bad;
+  return out;
+}
+
+StatusOr<SliceTally> SliceFromPack(const std::string& bytes, int32_t cell) {
+  auto index = DecodeSlicePackIndex(bytes);
+  if (!index.ok()) return index.status();
+  auto it = std::lower_bound(index->begin(), index->end(), cell,
+                             [](const SlicePackEntry& e, int32_t c) { return e.cell < c; });
+  if (it == index->end() || it->cell != cell) return NotFound("slice pack: no slice of cell " + std::to_string(cell));
+  auto t = DecodeSliceTally(bytes.substr(it->offset, it->size));
+  if (!t.ok()) return t.status();
+  if (t->photons != it->photons) return DataLoss("slice pack: cell " + std::to_string(cell) + ": photon count mismatch");
+  return t;
 }
 
 StatusOr<SliceTally> MergeSliceTallies(const SliceTally& a, const SliceTally& b) {

@@ -46,6 +46,30 @@ StatusOr<SliceTally> DecodeSliceTally(const std::string& bytes);
 // b was already used by a (the estimates would not be independent).
 StatusOr<SliceTally> MergeSliceTallies(const SliceTally& a, const SliceTally& b);
 
+// A slice pack (version "WTP1"): the slices of one slice key (one band) that one job stored, one
+// blob for all its cells, so that a full-size job costs one blob and one index row per band
+// instead of one per slot (slice_cache.h). Layout: magic, count, then per slice its cell, photons
+// and the size of its encoded SliceTally, cells ascending, then the tallies concatenated; the index
+// (cell, photons, where) is read without decoding the tallies, so a lookup decodes only the slices it takes.
+struct SlicePackEntry {
+  int32_t cell = 0;
+  uint64_t photons = 0;
+  size_t offset = 0, size = 0;  // of the entry's EncodeSliceTally bytes within the pack
+};
+bool IsSlicePack(const std::string& bytes);
+struct SlicePackItem {
+  int32_t cell = 0;
+  uint64_t photons = 0;
+  std::string tally;  // EncodeSliceTally of a tally with `photons` photons
+};
+// Sorts the items by cell. InvalidArgument if a cell is negative or listed twice.
+StatusOr<std::string> EncodeSlicePack(std::vector<SlicePackItem> items);
+// DataLoss on a truncated or malformed pack.
+StatusOr<std::vector<SlicePackEntry>> DecodeSlicePackIndex(const std::string& bytes);
+// The slice of `cell` in a pack (NotFound if absent, DataLoss if it does not decode or its photon
+// count disagrees with the index).
+StatusOr<SliceTally> SliceFromPack(const std::string& bytes, int32_t cell);
+
 // A rectangle of slices computed by one run: incident cells x bands (indices into the job's band
 // list), `photons` more photons each, random streams keyed by `stream`.
 struct SliceRun {

@@ -124,6 +124,8 @@ TEST(SliceCache, ContinuationIsAsAccurateAsAFreshRunWithTheTotalPhotons) {
   ASSERT_TRUE(out1.ok()) << out1.status().ToString();
   ASSERT_EQ(out1->slices.size(), 72u * 2u);  // 30-degree grid: 6 x 12 incident cells, 2 bands
   ASSERT_TRUE(StoreSlices(*c.cache, out1->slices).ok());
+  EXPECT_EQ(c.cache->Stats().packs, 2);  // one pack per band, no per-slot entries
+  EXPECT_EQ(c.cache->Stats().entries, 0);
   // 2N photons of the same spec: every slot is partial, one run of N more photons at stream N.
   auto second = Prepare(Spec(2 * N, 5));
   auto d = PlanFromSlices(*second, *c.cache);
@@ -271,6 +273,86 @@ TEST(SliceCache, JobsThatCannotOrNeedNotUseSlices) {
   EXPECT_EQ(d->kind, SliceDecision::kServed);
   EXPECT_EQ(d->hits, 72);
   EXPECT_EQ(d->job->task_count(), 0);
+}
+
+TEST(SlicePack, IndexAndSlicesRoundTrip) {
+  const SliceTally a{100, {1.0, 0.0, 3.0}, {0.1, 0.0, 0.3}, {{0, 100}}, "x"};
+  const SliceTally b{300, {2.0, 0.5, 3.0}, {0.2, 0.05, 0.1}, {{0, 100}, {100, 200}}, "y"};
+  auto pack = EncodeSlicePack({{9, 300, EncodeSliceTally(b)}, {4, 100, EncodeSliceTally(a)}});
+  ASSERT_TRUE(pack.ok()) << pack.status().ToString();
+  EXPECT_TRUE(IsSlicePack(*pack));
+  EXPECT_FALSE(IsSlicePack(EncodeSliceTally(a)));
+  auto index = DecodeSlicePackIndex(*pack);
+  ASSERT_TRUE(index.ok()) << index.status().ToString();
+  ASSERT_EQ(index->size(), 2u);
+  EXPECT_EQ((*index)[0].cell, 4);  // sorted by cell
+  EXPECT_EQ((*index)[0].photons, 100u);
+  EXPECT_EQ((*index)[1].cell, 9);
+  EXPECT_TRUE(*SliceFromPack(*pack, 4) == a);
+  EXPECT_TRUE(*SliceFromPack(*pack, 9) == b);
+  EXPECT_EQ(SliceFromPack(*pack, 5).status().code(), StatusCode::kNotFound);
+  for (size_t cut : {size_t{3}, size_t{12}, size_t{40}, pack->size() - 1})
+    EXPECT_EQ(DecodeSlicePackIndex(pack->substr(0, cut)).status().code(), StatusCode::kDataLoss) << cut;
+  // An index whose photons disagree with the slice: DataLoss.
+  auto lying = EncodeSlicePack({{4, 101, EncodeSliceTally(a)}});
+  EXPECT_EQ(SliceFromPack(*lying, 4).status().code(), StatusCode::kDataLoss);
+  EXPECT_EQ(EncodeSlicePack({{4, 100, "p"}, {4, 100, "q"}}).status().code(), StatusCode::kInvalidArgument);
+  EXPECT_EQ(EncodeSlicePack({{-1, 100, "p"}}).status().code(), StatusCode::kInvalidArgument);
+}
+
+TEST(ResultCachePacks, StoredInOrderOnceAndDroppedWhenEvicted) {
+  Cache c;
+  const std::string key = std::string(64, 'a');
+  ASSERT_TRUE(c.cache->StorePack(key, "first").ok());
+  ASSERT_TRUE(c.cache->StorePack(key, "second").ok());
+  ASSERT_TRUE(c.cache->StorePack(key, "first").ok());  // the same bytes again: no new pack
+  ASSERT_TRUE(c.cache->StorePack(std::string(64, 'b'), "other").ok());
+  EXPECT_EQ(c.cache->Stats().packs, 3);
+  auto packs = c.cache->Packs(key);
+  ASSERT_TRUE(packs.ok()) << packs.status().ToString();
+  ASSERT_EQ(packs->size(), 2u);
+  EXPECT_EQ((*packs)[0].payload, "first");
+  EXPECT_EQ((*packs)[1].payload, "second");
+  EXPECT_EQ(*c.cache->Payload((*packs)[1].digest), "second");
+  // An evicted pack is not returned, and its row is dropped.
+  ASSERT_TRUE(c.blobs->Remove((*packs)[0].digest).ok());
+  packs = c.cache->Packs(key);
+  ASSERT_TRUE(packs.ok());
+  ASSERT_EQ(packs->size(), 1u);
+  EXPECT_EQ((*packs)[0].payload, "second");
+  EXPECT_EQ(c.cache->Stats().packs, 2);
+  EXPECT_EQ(c.cache->Stats().dropped, 1);
+  EXPECT_EQ(c.cache->Packs("bad").status().code(), StatusCode::kInvalidArgument);
+}
+
+// Slices stored one per blob (the layout before packs) are still planned from and restored, and
+// give the same job as the same slices in packs.
+TEST(SliceCache, SlotsStoredOnePerBlobAreStillUsed) {
+  constexpr uint64_t N = 4096;
+  Cache legacy, packed;
+  auto first = Prepare(Spec(N, 8));
+  auto out1 = RunJobInProcess(*first, 2);
+  ASSERT_TRUE(out1.ok());
+  for (const CacheSlice& s : out1->slices)
+    ASSERT_TRUE(legacy.cache->Store(s.key, ResultSlot{s.cell, 0}, s.photons, s.payload).ok());
+  ASSERT_TRUE(StoreSlices(*packed.cache, out1->slices).ok());
+  auto second = Prepare(Spec(2 * N, 8));
+  auto dl = PlanFromSlices(*second, *legacy.cache), dp = PlanFromSlices(*second, *packed.cache);
+  ASSERT_TRUE(dl.ok() && dp.ok());
+  EXPECT_EQ(dl->kind, SliceDecision::kPlanned) << dl->ToString();
+  EXPECT_EQ(dl->partial, 144);
+  EXPECT_EQ(dp->partial, 144);
+  ASSERT_EQ(dl->plan.cached_size(), dp->plan.cached_size());
+  std::set<std::string> legacy_digests, pack_digests;
+  for (const auto& x : dl->plan.cached()) legacy_digests.insert(x.digest());
+  for (const auto& x : dp->plan.cached()) pack_digests.insert(x.digest());
+  EXPECT_EQ(legacy_digests.size(), 144u);  // a blob per slot
+  EXPECT_EQ(pack_digests.size(), 2u);      // a pack per band
+  auto rl = RestoreSlicePlan(*Prepare(Spec(2 * N, 8)), dl->plan, *legacy.cache);
+  ASSERT_TRUE(rl.ok()) << rl.status().ToString();
+  auto a = RunJobInProcess(**rl, 2), b = RunJobInProcess(*dp->job, 2);
+  ASSERT_TRUE(a.ok() && b.ok());
+  EXPECT_EQ(a->exr, b->exr);
 }
 
 }  // namespace

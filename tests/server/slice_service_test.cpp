@@ -163,5 +163,65 @@ TEST_F(SliceService, MorePhotonsContinueFromTheCachedSlices) {
   EXPECT_GE(second.progress().photons_traced(), kPhotons);
 }
 
+// The default thread job's size (a 10-degree grid: 648 incident cells, x 33 bands 400..720 nm =
+// 21,384 slots; a small photon budget so that it runs in seconds) is stored in slices (one pack
+// per band), and later jobs use them: a subset (2 directions x 3 bands) is served with no photon
+// traced, bit for bit; an overlap (the 2 directions x a cached band and a new one) computes only
+// the new band.
+weft::v1::JobSpec DefaultSizeSpec(const std::string& extra_bands, const std::string& effects) {
+  std::string bands;
+  for (int w = 400; w <= 720; w += 10) bands += (bands.empty() ? "" : ", ") + std::to_string(w);
+  auto s = convert::ParseJobSpecJson(R"({
+    "thread": {"radius_um": 60,
+      "medium": {"host_index": 1.557,
+        "particles": [{"name": "wax", "n": {"values": [1.45]}, "radius_um": 0.5, "volume_fraction": 0.03}]}},
+    "spectral_grid": {"wavelengths_nm": [)" + bands + extra_bands + R"(]},
+    "output_grid": {"resolution_deg": 10},
+    "accuracy": {"photons": 4096}, "seed": 5,
+    "effects": )" + effects + "}");
+  EXPECT_TRUE(s.ok()) << s.status().ToString();
+  return *s;
+}
+
+TEST_F(SliceService, DefaultSizeJobIsStoredInSlicesAndServesSubsetsAndOverlaps) {
+  const weft::v1::Job full = Run(DefaultSizeSpec("", "{}"));
+  EXPECT_FALSE(full.cache_hit());
+  EXPECT_GE(full.progress().photons_traced(), 4096u);
+  const std::string dirs = R"("incident_directions": [{"theta_deg": 45, "phi_deg": 75}, {"theta_deg": 105, "phi_deg": 205}])";
+  weft::v1::SubmitJobRequest req;
+  *req.mutable_spec() = DefaultSizeSpec("", R"({"band_wavelengths_nm": [400, 550, 720], )" + dirs + "}");
+  auto sub = manager_->Submit(req);
+  ASSERT_TRUE(sub.ok()) << sub.status().ToString();
+  EXPECT_EQ(sub->state(), weft::v1::Job::SUCCEEDED);  // answered at submit
+  EXPECT_TRUE(sub->cache_hit());
+  EXPECT_EQ(sub->progress().photons_traced(), 0u);
+  EXPECT_EQ(SummaryNumber(*sub, "photons_traced"), 0);
+  EXPECT_EQ(SummaryNumber(*sub, "slices_served"), 6);
+  EXPECT_EQ(SummaryNumber(*sub, "slices_computed"), 0);
+  // Bit for bit the full job's: theta 45, phi 75 is cell (4, 7), theta 105, phi 205 is (10, 20);
+  // 400, 550, 720 nm are bands 0, 15, 32 of the full job.
+  const TabulatedBrdf a = Table(full), b = Table(*sub);
+  const size_t full_band[3] = {0, 15, 32};
+  for (size_t k = 0; k < 3; ++k) {
+    EXPECT_EQ(Cell(b, 4, 7, k), Cell(a, 4, 7, full_band[k])) << k;
+    EXPECT_EQ(Cell(b, 10, 20, k), Cell(a, 10, 20, full_band[k])) << k;
+  }
+  double sum = 0;
+  for (float x : Cell(b, 4, 7, 1)) sum += x;
+  EXPECT_GT(sum, 0);
+  // Overlap: 550 nm is cached, 725 nm (a band the full job did not have) is computed, alone.
+  const weft::v1::Job over = Run(DefaultSizeSpec(", 725", R"({"band_wavelengths_nm": [550, 725], )" + dirs + "}"));
+  EXPECT_FALSE(over.cache_hit());
+  EXPECT_EQ(SummaryNumber(over, "slices_served"), 2);
+  EXPECT_EQ(SummaryNumber(over, "slices_computed"), 2);
+  EXPECT_EQ(SummaryNumber(over, "slices_continued"), 0);
+  EXPECT_GE(over.progress().photons_traced(), 4096u);
+  EXPECT_LT(over.progress().photons_traced(), 4096u + 64);
+  const TabulatedBrdf o = Table(over);
+  EXPECT_EQ(Cell(o, 4, 7, 0), Cell(a, 4, 7, 15));
+  EXPECT_EQ(Cell(o, 10, 20, 0), Cell(a, 10, 20, 15));
+  EXPECT_NE(Cell(o, 4, 7, 1), Cell(o, 4, 7, 0));
+}
+
 }  // namespace
 }  // namespace weft::server
