@@ -593,8 +593,20 @@ void JobManager::RunClaimed(const ClaimedTask& c, const TaskContext& ctx) {
       skip = true;
   }
   TaskOutcome out;
+  std::string latest_checkpoint = c.task.checkpoint;
+  int64_t latest_photons = c.task.photons_done;
   if (!skip) {
     auto last_notify = std::chrono::steady_clock::now();
+    // In-task checkpoints (docs/server.md): resume from the claimed task's last one, save every
+    // ~2 s and when stopped; a shutdown requeues the task with the latest.
+    TaskCheckpointing ckpt;
+    ckpt.resume = c.task.checkpoint;
+    ckpt.save = [&](const std::string& bytes, uint64_t photons) {
+      if (store_->SaveCheckpoint(lease, bytes, static_cast<int64_t>(photons)).ok()) {
+        latest_checkpoint = bytes;
+        latest_photons = static_cast<int64_t>(photons);
+      }
+    };
     auto r = prepared->RunTask(
         c.task.index, [&ctx] { return ctx.ShouldStop(); },
         [&](uint64_t done) {
@@ -607,7 +619,8 @@ void JobManager::RunClaimed(const ClaimedTask& c, const TaskContext& ctx) {
             last_notify = now;
             Notify();
           }
-        });
+        },
+        ckpt);
     if (!r.ok()) {
       {
         std::lock_guard<std::mutex> l(mu_);
@@ -618,7 +631,7 @@ void JobManager::RunClaimed(const ClaimedTask& c, const TaskContext& ctx) {
           spdlog::info("job {} task {} stopped: job cancelled", id, c.task.index);
         } else {
           spdlog::info("job {} task {} stopped by shutdown; requeued", id, c.task.index);
-          (void)store_->RequeueTask(lease, c.task.checkpoint, c.task.photons_done);
+          (void)store_->RequeueTask(lease, latest_checkpoint, latest_photons);
         }
       } else {
         spdlog::error("job {} task {} failed: {}", id, c.task.index, r.status().ToString());
