@@ -134,17 +134,19 @@ void BM_SmallJobThroughput(benchmark::State& state) {
 }
 BENCHMARK(BM_SmallJobThroughput)->Arg(20)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(2);
 
-// The same job (8 tasks of 32768 photons) in-process (RunJobInProcess, 2 threads) and through the
-// service (2 workers): wall times and the overhead in percent. Target < 2 %.
+// The same job (8 tasks of Arg photons each: 32768, and weftd's default task of 262144 = a few
+// seconds) in-process (RunJobInProcess, 2 threads) and through the service (2 workers): wall times
+// and the overhead in percent. Target < 2 %.
 void BM_ServiceOverhead(benchmark::State& state) {
-  LocalServer s(2, 32768);
+  const uint64_t per_task = static_cast<uint64_t>(state.range(0));
+  LocalServer s(2, per_task);
   RunnerOptions ro;
-  ro.photons_per_task = 32768;
+  ro.photons_per_task = per_task;
   auto runner = MakeThreadJobRunner(ro);
   uint64_t seed = 5000;
   double t_in = 0, t_svc = 0;
   for (auto _ : state) {
-    const auto spec_a = Spec(8 * 32768, seed++);  // the same job both ways (no cache: in-process has none)
+    const auto spec_a = Spec(8 * per_task, seed++);  // the same job both ways (no cache: in-process has none)
     auto t0 = std::chrono::steady_clock::now();
     auto prepared = runner->Prepare(spec_a);
     auto out = RunJobInProcess(**prepared, 2);
@@ -160,7 +162,7 @@ void BM_ServiceOverhead(benchmark::State& state) {
   state.counters["service_s"] = t_svc / state.iterations();
   state.counters["overhead_pct"] = 100.0 * (t_svc - t_in) / t_in;
 }
-BENCHMARK(BM_ServiceOverhead)->Unit(benchmark::kSecond)->UseRealTime()->Iterations(3);
+BENCHMARK(BM_ServiceOverhead)->Arg(32768)->Arg(262144)->Unit(benchmark::kSecond)->UseRealTime()->Iterations(3);
 
 }  // namespace
 }  // namespace weft::server
