@@ -253,8 +253,6 @@ bool AfterRound(const ThreadJob& job, RunClock& clock, uint64_t done, uint64_t b
 
 }  // namespace internal
 
-namespace {
-
 // The channels C_j = sum_k W_jk f_k per cell (ThreadResult::Rgb).
 ThreadResult::Rgb RgbChannels(const RgbBandWeights& w, SpectralMode mode, const ThreadResult& r) {
   ThreadResult::Rgb out;
@@ -312,8 +310,6 @@ ThreadResult::Rgb RgbChannels(const RgbBandWeights& w, SpectralMode mode, const 
   }
   return out;
 }
-
-}  // namespace
 
 StatusOr<ThreadResult> RunThreadJob(const ThreadJob& job) {
   WEFT_RETURN_IF_ERROR(job.Validate());

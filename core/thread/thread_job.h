@@ -201,6 +201,10 @@ struct ThreadResult {
 
 StatusOr<ThreadResult> RunThreadJob(const ThreadJob& job);
 
+// effects.rgb: the three channels of a result from its band values (RunThreadJob fills
+// ThreadResult::rgb with it; weftd calls it on the merge of its tasks).
+ThreadResult::Rgb RgbChannels(const RgbBandWeights& w, SpectralMode mode, const ThreadResult& r);
+
 // Energy-weighted relative error sqrt(sum w (se/f)^2), w = f * projected solid angle of the
 // outgoing bin / sum of the same, over all cells and bands with f > 0 (value + extra, se of value).
 double EnergyWeightedError(const BrdfGrid& grid, size_t bands, const std::vector<double>& value,

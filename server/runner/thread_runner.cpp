@@ -347,6 +347,13 @@ StatusOr<JobOutputs> ThreadPreparedJob::Finalize(const std::vector<std::string>&
 StatusOr<JobOutputs> ThreadPreparedJob::Outputs(const thread::ThreadResult& res, int32_t tasks,
                                                 const std::vector<std::pair<std::string, std::string>>& extra) const {
   const thread::ThreadJob& job = conv_.job;
+  // effects.rgb: the channels of the merged result (the tasks' tallies carry bands only).
+  std::optional<thread::ThreadResult> with_rgb;
+  if (job.effects.rgb && !res.rgb) {
+    with_rgb = res;
+    with_rgb->rgb = thread::RgbChannels(*job.effects.rgb, job.spectral, res);
+  }
+  const thread::ThreadResult& r = with_rgb ? *with_rgb : res;
   BrdfMetadata meta;
   std::string json;
   google::protobuf::util::JsonPrintOptions jo;
@@ -374,7 +381,7 @@ StatusOr<JobOutputs> ThreadPreparedJob::Outputs(const thread::ThreadResult& res,
   // Deterministic summary (no wall times: those are in the Job resource and the logs).
   std::vector<JsonField> run{{"tasks", std::to_string(tasks)}};
   run.insert(run.end(), extra.begin(), extra.end());
-  out.summary = ThreadSummaryJson(job, res,
+  out.summary = ThreadSummaryJson(job, r,
                                   {{"model_version", std::string("\"") + kServiceModelVersion + "\""},
                                    {"cache_key", "\"" + key_ + "\""}},
                                   run);

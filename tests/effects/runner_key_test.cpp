@@ -10,6 +10,13 @@
 namespace weft::server {
 namespace {
 
+StatusOr<weft::v1::JobSpec> Spec(const std::string& effects) {
+  return convert::ParseJobSpecJson(R"({"thread": {"radius_um": 60, "medium": {"host_index": 1.557,
+      "particles": [{"name": "wax", "n": {"values": [1.45]}, "radius_um": 0.5, "volume_fraction": 0.03}]}},
+    "spectral_grid": {"wavelengths_nm": [450, 550, 650]}, "output_grid": {"resolution_deg": 30},
+    "accuracy": {"photons": 10000}, "effects": )" + effects + "}");
+}
+
 std::string Key(const std::string& effects) {
   auto s = convert::ParseJobSpecJson(R"({"thread": {"radius_um": 60, "medium": {"host_index": 1.557,
       "particles": [{"name": "wax", "n": {"values": [1.45]}, "radius_um": 0.5, "volume_fraction": 0.03}]}},
@@ -39,6 +46,24 @@ TEST(EffectsCacheKey, EveryEffectChangesTheKey) {
   }
   // The same pair cell twice is the same job.
   EXPECT_EQ(Key(R"({"pairs": [)" + pair + "," + pair + "]}"), keys[1]);
+}
+
+// weftd's summary.json of an RGB job carries the channels, computed on the merge of its tasks (the
+// tasks' tallies carry bands only): the same "rgb" block as `weft run` writes.
+TEST(EffectsService, SummaryOfAnRgbJobHasTheChannels) {
+  for (const char* fx : {R"({"rgb": {"standard": "LINEAR_SRGB"}})", "{}"}) {
+    auto s = Spec(fx);
+    ASSERT_TRUE(s.ok()) << s.status().ToString();
+    RunnerOptions o;
+    o.photons_per_task = 4096;  // three tasks
+    auto p = MakeThreadJobRunner(o)->Prepare(*s);
+    ASSERT_TRUE(p.ok()) << p.status().ToString();
+    ASSERT_GT((*p)->task_count(), 1);
+    auto out = RunJobInProcess(**p, 1);
+    ASSERT_TRUE(out.ok()) << out.status().ToString();
+    const bool rgb = std::string(fx) != "{}";
+    EXPECT_EQ(out->summary.find("\"rgb\": {\"channels\": [\"") != std::string::npos, rgb) << fx;
+  }
 }
 
 }  // namespace
