@@ -22,6 +22,7 @@
 #include "client/lib/client.h"
 #include "core/io/exr_brdf.h"
 #include "tests/client/test_server.h"
+#include "tests/support/fabric_json.h"
 
 namespace weft::client_test {
 namespace {
@@ -249,27 +250,7 @@ TEST_F(CliTest, BadSpecsAreOneLineExit2) {
 // A bare FabricJobSpec file (the form of examples/fabric-*.json): submitted as JobSpec.fabric; its
 // thread is computed by a child job; `weft get` downloads the fabric EXR and summary.
 std::string SmallFabricJson(const std::string& thread_ref) {
-  return R"({
-    "geometry": {
-      "weave": {"preset": "plain"},
-      "warp": {"radius_um": 100, "count_per_cm": 20, "thread_ref": "t"},
-      "weft": {"radius_um": 100, "count_per_cm": 20, "thread_ref": ")" + thread_ref + R"("}
-    },
-    "threads": {"t": {
-      "radius_um": 100,
-      "medium": {
-        "host_index": 1.557,
-        "host_absorption_per_um": {"wavelengths_nm": [450, 650], "values": [0.02, 0.001]},
-        "particles": [{"name": "wax", "n": {"values": [1.45]}, "radius_um": 0.5, "volume_fraction": 0.03}]
-      },
-      "surface": {"roughness": 0.3}
-    }},
-    "spectral_grid": {"wavelengths_nm": [450, 550, 650]},
-    "thread_grid": {"resolution_deg": 30},
-    "output_grid": {"resolution_deg": 30},
-    "thread_accuracy": {"photons": 4096},
-    "rays_per_cell": 64
-  })";
+  return testing::SmallFabricJobJson(4096, 64, -1, thread_ref);
 }
 
 TEST_F(CliTest, SubmitFabricFileFollowGetAndBadFabricInput) {
