@@ -16,6 +16,7 @@
 #include "client/cli/remote.h"
 #include "core/accuracy/pilot.h"
 #include "core/io/json_text.h"
+#include "proto/convert/estimate_convert.h"
 #include "proto/convert/fabric_convert.h"
 #include "proto/convert/thread_convert.h"
 
@@ -163,21 +164,7 @@ int Run(const Args& args) {
     return kExitFailed;
   }
   const accuracy::Prediction p = accuracy::Predict(pilot->model, *target, threads);
-  v1::EstimateResponse e;
-  e.set_target_error(*target);
-  e.set_photons(static_cast<uint64_t>(std::ceil(std::min(p.photons, 1.8e19))));
-  e.set_seconds(prepare_s + p.seconds);
-  e.set_workers(threads);
-  e.set_error_constant(pilot->model.error_constant);
-  e.set_seconds_per_photon(pilot->model.seconds_per_photon);
-  e.set_setup_s(pilot->model.setup_s);
-  e.set_prepare_s(prepare_s);
-  e.set_pilot_photons(pilot->photons);
-  e.set_pilot_seconds(pilot->seconds);
-  e.set_pilot_error(pilot->error);
-  e.set_fitted_exponent(pilot->model.fitted_exponent);
-  e.set_photons_upper(static_cast<uint64_t>(std::ceil(std::min(p.photons_upper, 1.8e19))));
-  e.set_seconds_upper(prepare_s + p.seconds_upper);
+  const v1::EstimateResponse e = convert::EstimateToProto(*pilot, p, *target, threads, prepare_s, 0);
   return Print(e, args.Has("json"), "local");
 }
 

@@ -12,3 +12,6 @@ target_link_libraries(weft_spec PUBLIC weft_weave)
 # job files of either kind and fabric jobs (owner: server): FabricJobSpec -> fabric::FabricJob
 target_sources(weft_spec PRIVATE job_convert.cpp)
 target_link_libraries(weft_spec PUBLIC weft_fabric)
+# Estimate responses (owner: accuracy): core/accuracy's prediction -> EstimateResponse
+target_sources(weft_spec PRIVATE estimate_convert.cpp)
+target_link_libraries(weft_spec PUBLIC weft_accuracy)

@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "core/accuracy/pilot.h"
+#include "proto/convert/estimate_convert.h"
 #include "proto/convert/thread_convert.h"
 
 namespace weft::server {
@@ -34,23 +35,7 @@ StatusOr<weft::v1::EstimateResponse> EstimateJob(const weft::v1::EstimateRequest
   const int w = workers > 0 ? workers : 1;
   const accuracy::Prediction p =
       accuracy::Predict(pilot->model, target, w, static_cast<double>(photons_per_task));
-  weft::v1::EstimateResponse out;
-  out.set_target_error(target);
-  out.set_photons(static_cast<uint64_t>(std::ceil(std::min(p.photons, 1.8e19))));
-  out.set_seconds(prepare_s + p.seconds);
-  out.set_workers(w);
-  out.set_error_constant(pilot->model.error_constant);
-  out.set_seconds_per_photon(pilot->model.seconds_per_photon);
-  out.set_setup_s(pilot->model.setup_s);
-  out.set_prepare_s(prepare_s);
-  out.set_photons_per_task(photons_per_task);
-  out.set_pilot_photons(pilot->photons);
-  out.set_pilot_seconds(pilot->seconds);
-  out.set_pilot_error(pilot->error);
-  out.set_fitted_exponent(pilot->model.fitted_exponent);
-  out.set_photons_upper(static_cast<uint64_t>(std::ceil(std::min(p.photons_upper, 1.8e19))));
-  out.set_seconds_upper(prepare_s + p.seconds_upper);
-  return out;
+  return convert::EstimateToProto(*pilot, p, target, w, prepare_s, photons_per_task);
 }
 
 }  // namespace weft::server
