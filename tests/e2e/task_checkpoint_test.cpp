@@ -71,8 +71,8 @@ TEST(TaskCheckpoint, SigkillMidTaskResumesFromTheCheckpointBitIdentical) {
   {
     Weftd a(data, kFlags);
     name = Submit(a.stub(), SmallSpec(kPhotons, 41)).name();
-    // Half the task: well past the first ~2 s checkpoint on any machine (a round is >= 0.2 s).
-    ASSERT_TRUE(PollUntil([&] { return Traced(a, name) >= kPhotons / 2; }, std::chrono::seconds(120)));
+    // Kill once the store holds a checkpoint (the ~2 s save), whatever the machine's speed.
+    ASSERT_TRUE(PollUntil([&] { return StoredTask(data, name).photons_done > 0; }, std::chrono::seconds(120)));
     const int status = a.Kill(SIGKILL);
     EXPECT_TRUE(WIFSIGNALED(status) && WTERMSIG(status) == SIGKILL);
   }
