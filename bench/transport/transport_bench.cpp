@@ -1,8 +1,9 @@
 // Interaction events per second on the van de Hulst slab used in the MCML manual
 // (Wang, Jacques & Zheng 1995: n = 1, mua = 10, mus = 90, g = 0.75, d = 0.02), for
-//  * our engine (the one walk of core/transport/walk.h, the loop the thread engine runs too, with
-//    the one-band path that `weft slab` uses): weighted mode (implicit capture + Russian
-//    roulette, as MCML) and analog mode,
+//  * our engine (the one walk step of core/transport/walk.h, the step the thread engine runs too,
+//    with the one-band path, stepped two photons at a time by WalkPair (walk_pair.h) as
+//    `weft slab` runs it): weighted mode (implicit capture + Russian roulette, as MCML) and
+//    analog mode,
 //  * a plain MCML-style loop written here as the peer: weighted with roulette (threshold 1e-4,
 //    survival 1/10), step -log(U)/mut, HG by MCML's formula, direction update by MCML's
 //    formula with trigonometric azimuth (cos, sqrt), one photon at a time. Same Rng.

@@ -10,7 +10,16 @@
 // SampleAzimuth draws (cos phi, sin phi) for phi uniform in [0, 2 pi) without trigonometry:
 // a point uniform in the unit disk by rejection (acceptance pi/4, one 64-bit draw per try), then
 // the double-angle map (x^2 - y^2, 2xy) / (x^2 + y^2), which is uniform on the circle
-// (von Neumann 1951).
+// (von Neumann 1951). Used by the thread engine (core/thread/tracer.h).
+//
+// AzimuthFromBits maps 32 random bits k to (cos phi, sin phi) at phi = 2 pi (k + 1/2) / 2^32 with
+// no branch, loop or division (the slab path draws HG's u and the azimuth from one 64-bit
+// number): the top 7 bits pick one of 128 sectors, whose centre's cos and sin come from a table
+// (AzimuthTables, 2 KiB, computed at start-up with std::cos/std::sin); the offset from the
+// centre, |theta| <= pi / 128, goes through the Taylor polynomials of sin (to theta^7,
+// truncation error < 1e-20) and cos (to theta^6, < 4e-18); then the angle-sum formulas.
+// Accurate to a few 1e-16 (tests/transport/direction_test.cpp compares it with long double
+// cos/sin).
 //
 // Thread safety: pure functions of their arguments (and the caller's Rng).
 #pragma once
@@ -42,6 +51,34 @@ inline CosSin SampleAzimuth(Rng& rng) {
       return {(x * x - y * y) * inv, 2.0 * x * y * inv};
     }
   }
+}
+
+namespace direction_internal {
+inline constexpr int kAzimuthSectorBits = 7;
+inline constexpr int kAzimuthSectors = 1 << kAzimuthSectorBits;
+struct AzimuthTable {
+  double c[kAzimuthSectors], s[kAzimuthSectors];  // cos, sin of 2 pi (j + 1/2) / 128
+};
+const AzimuthTable& GetAzimuthTable();
+}  // namespace direction_internal
+
+// The table; fetch once and pass to AzimuthFromBits in hot loops.
+inline const direction_internal::AzimuthTable& AzimuthTables() {
+  return direction_internal::GetAzimuthTable();
+}
+
+inline CosSin AzimuthFromBits(uint32_t k, const direction_internal::AzimuthTable& t) {
+  constexpr int kShift = 32 - direction_internal::kAzimuthSectorBits;
+  const uint32_t j = k >> kShift;
+  // Offset from the sector centre in units of 2 pi / 2^32: (k + 1/2) - (j + 1/2) 2^25, exact.
+  const double r = static_cast<double>(static_cast<int32_t>(k & ((1u << kShift) - 1u))) -
+                   (static_cast<double>(1u << (kShift - 1)) - 0.5);
+  const double th = r * (kTwoPi * 0x1.0p-32);
+  const double t2 = th * th;
+  const double sn = th + th * t2 * (-1.0 / 6 + t2 * (1.0 / 120 + t2 * (-1.0 / 5040)));
+  const double cs = 1.0 + t2 * (-0.5 + t2 * (1.0 / 24 + t2 * (-1.0 / 720)));
+  const double c0 = t.c[j], s0 = t.s[j];
+  return {c0 * cs - s0 * sn, s0 * cs + c0 * sn};
 }
 
 // d: unit vector. mu in [-1, 1]. (cos_phi, sin_phi) on the unit circle. Returns a unit vector

@@ -9,6 +9,7 @@
 #include "core/transport/runner.h"
 #include "core/transport/slab.h"
 #include "core/transport/tracer.h"
+#include "core/transport/walk_pair.h"
 
 namespace weft {
 namespace {
@@ -78,35 +79,37 @@ void SlabTally::DeriveTotals() {
   t_total = {t_unscattered.sum + t_diffuse.sum, t_unscattered.sum_sq + t_diffuse.sum_sq};
 }
 
-void RunSlabBatch(const SlabSpec& spec, uint64_t count, Rng& batch_rng, SlabTally* tally) {
-  // A local generator (copied back at the end) cannot alias the tally, so its state stays in
-  // registers in the loop.
-  Rng rng = batch_rng;
-  TransportCounters counters;  // local for the same reason
-  const SlabGeometry slab(spec.thickness, spec.n, spec.n_above, spec.n_below);
-  const HenyeyGreensteinPhase hg(spec.g);
-  const TransportMedium medium{spec.mus, spec.mua, &hg};
-  const Vec3 up{0, 0, 1};
-  const Tracer<SlabGeometry, InlineHgPhase> tracer(slab, medium, InlineHgPhase{spec.g},
-                                                   spec.transport);
-  const bool collimated = spec.incidence == Incidence::kCollimated;
-  // Collimated light enters every photon the same way: compute the weighted split once (a
-  // deterministic function of the direction); the analog coin flip is still drawn per photon.
-  Photon beam;
-  beam.d = {std::sin(spec.theta), 0.0, -std::cos(spec.theta)};
-  const EntryResult beam_entry =
-      EnterThroughSurface(&beam, up, spec.n_above, spec.n, TransportMode::kWeighted, rng);
-  const double beam_r = beam_entry.reflected;  // Fresnel R of the beam
-  for (uint64_t i = 0; i < count; ++i) {
-    Photon ph;
+namespace {
+
+using SlabTracer = Tracer<SlabGeometry, InlineHgPhase>;
+
+// How light enters the slab: collimated light enters every photon the same way, so the weighted
+// split is computed once (a deterministic function of the direction); the analog coin flip is
+// still drawn per photon. Lambertian light draws each photon's direction.
+struct SlabSource {
+  SlabSource(const SlabSpec& spec, Rng& rng)
+      : collimated(spec.incidence == Incidence::kCollimated),
+        weighted(spec.transport.mode == TransportMode::kWeighted), n_above(spec.n_above),
+        n(spec.n), mode(spec.transport.mode) {
+    beam.d = {std::sin(spec.theta), 0.0, -std::cos(spec.theta)};
+    const EntryResult e =
+        EnterThroughSurface(&beam, kUp, spec.n_above, spec.n, TransportMode::kWeighted, rng);
+    beam_r = e.reflected;  // Fresnel R of the beam
+    beam_enters = e.entered;
+  }
+  // A new photon in *ph, entered (or not) through the top; returns the entry.
+  [[gnu::always_inline]] EntryResult Emit(Photon* ph, Rng& rng) const {
+    ph->p = {};
+    ph->w = 1.0;
+    ph->n_scatter = 0;
     EntryResult entry;
     if (collimated) {
-      ph.d = beam.d;
-      if (spec.transport.mode == TransportMode::kWeighted) {
-        ph.w = beam.w;
+      ph->d = beam.d;
+      if (weighted) {
+        ph->w = beam.w;
         entry.reflected = beam_r;
-        entry.entered = beam_entry.entered;
-      } else if (!beam_entry.entered || (beam_r > 0 && rng.Uniform() < beam_r)) {
+        entry.entered = beam_enters;
+      } else if (!beam_enters || (beam_r > 0 && rng.Uniform() < beam_r)) {
         entry.reflected = 1.0;
       } else {
         entry.entered = true;
@@ -115,23 +118,84 @@ void RunSlabBatch(const SlabSpec& spec, uint64_t count, Rng& batch_rng, SlabTall
       // Lambertian: cos theta = sqrt(u) (density 2 cos sin on the hemisphere); the azimuth does
       // not matter for a laterally infinite slab.
       const double cos_t = std::sqrt(rng.Uniform());
-      ph.d = {SafeSqrt(1.0 - cos_t * cos_t), 0.0, -cos_t};
-      entry = EnterThroughSurface(&ph, up, spec.n_above, spec.n, spec.transport.mode, rng);
+      ph->d = {SafeSqrt(1.0 - cos_t * cos_t), 0.0, -cos_t};
+      entry = EnterThroughSurface(ph, kUp, n_above, n, mode, rng);
     }
-    tally->r_specular.Add(entry.reflected);
-    SlabSink sink;
-    sink.tally = tally;
-    sink.r_specular = entry.reflected;
-    if (entry.entered) {
-      tracer.Trace(&ph, rng, sink, &counters);
-    } else {
-      counters.CountEnd(0);
-    }
-    tally->absorbed.Add(sink.absorbed);
-    if (sink.roulette != 0) tally->roulette.Add(sink.roulette);
+    return entry;
   }
-  tally->counters.Merge(counters);
-  batch_rng = rng;
+
+  static constexpr Vec3 kUp{0, 0, 1};
+  Photon beam;
+  double beam_r = 0;
+  bool beam_enters = false;
+  bool collimated, weighted;
+  double n_above, n;
+  TransportMode mode;
+};
+
+// One lane of the pair driver (walk_pair.h): `count` photons of the batch, traced with the
+// lane's own generator and tallied into the batch's tally when each one ends.
+struct SlabLane {
+  SlabLane(const SlabTracer& tracer, const SlabSource& source, SlabTally* tally, uint64_t count)
+      : path(tracer.Path(&ph, sink, &counters)), source_(source), tally_(tally), left_(count) {
+    sink.tally = tally;
+  }
+  SlabLane(const SlabLane&) = delete;  // path points at ph, sink and counters
+
+  [[gnu::always_inline]] bool Start(Rng& rng) {
+    for (; left_ > 0; --left_) {
+      const EntryResult entry = source_.Emit(&ph, rng);
+      tally_->r_specular.Add(entry.reflected);
+      if (entry.entered) {
+        --left_;
+        sink.r_specular = entry.reflected;
+        sink.absorbed = sink.roulette = 0;
+        steps = 0;
+        path.Begin();
+        return true;
+      }
+      counters.CountEnd(0);  // reflected at entry (its absorption and roulette are 0)
+    }
+    return false;
+  }
+  [[gnu::always_inline]] void Finish() {
+    path.Flush();
+    tally_->absorbed.Add(sink.absorbed);
+    if (sink.roulette != 0) tally_->roulette.Add(sink.roulette);
+  }
+
+  Vec3& pos() { return ph.p; }
+  Vec3& dir() { return ph.d; }
+
+  Photon ph;  // the current photon
+  SlabSink sink;
+  TransportCounters counters;
+  SingleBandPath<InlineHgPhase, SlabSink> path;
+  int64_t steps = 0;
+
+ private:
+  const SlabSource& source_;
+  SlabTally* const tally_;
+  uint64_t left_;
+};
+
+}  // namespace
+
+void RunSlabBatch(const SlabSpec& spec, uint64_t count, Rng& batch_rng, SlabTally* tally) {
+  const SlabGeometry slab(spec.thickness, spec.n, spec.n_above, spec.n_below);
+  const HenyeyGreensteinPhase hg(spec.g);
+  const TransportMedium medium{spec.mus, spec.mua, &hg};
+  const SlabTracer tracer(slab, medium, InlineHgPhase{spec.g}, spec.transport);
+  const SlabSource source(spec, batch_rng);
+  // Two lanes (photons [0, ceil(count / 2)) and the rest), interleaved by WalkPair. Lane a draws
+  // from the batch's generator, lane b from a stream keyed by lane a's first draw.
+  const uint64_t count_a = (count + 1) / 2;
+  const uint64_t key = batch_rng.NextU64();
+  Rng rng_b(key, 0, 1);
+  SlabLane a(tracer, source, tally, count_a), b(tracer, source, tally, count - count_a);
+  WalkPair(slab, a, batch_rng, b, rng_b, tracer.max_steps());
+  tally->counters.Merge(a.counters);
+  tally->counters.Merge(b.counters);
 }
 
 StatusOr<SlabResult> RunSlab(const SlabSpec& spec) {

@@ -116,24 +116,36 @@ struct InlineHgPhase {
 };
 
 // The one-band path of the walk (walk.h): the photon's weight in *ph, analog or weighted
-// transport, the sink and the counters. Per-history counts are kept here and added to the
-// counters when the photon ends.
+// transport, the sink and the counters (*counters, counted as they happen; Flush adds the
+// history's scattering order when it ends). One path may serve several histories in turn (the
+// pair driver, walk_pair.h): Begin() starts the next one on the same *ph.
 template <typename PhaseSampler, typename Sink>
 class SingleBandPath {
  public:
-  SingleBandPath(Photon* ph, Sink& sink, const PhaseSampler& phase,
-                 const ziggurat_internal::Tables& exp_tables, double sigma_t, double inv_sigma_t,
-                 double albedo, double survive_p, bool analog, const TransportOptions& opt)
-      : ph_(ph), sink_(sink), phase_(phase), exp_tables_(exp_tables), sigma_t_(sigma_t),
+  SingleBandPath(Photon* ph, Sink& sink, TransportCounters* counters, const PhaseSampler& phase,
+                 const ziggurat_internal::Tables& exp_tables,
+                 const direction_internal::AzimuthTable& azimuth, double sigma_t,
+                 double inv_sigma_t, double albedo, double survive_p, bool analog,
+                 const TransportOptions& opt)
+      : ph_(ph), sink_(sink), c_(counters), phase_(phase), exp_tables_(exp_tables), azimuth_(azimuth),
+        sigma_t_(sigma_t),
         inv_sigma_t_(inv_sigma_t), albedo_(albedo), survive_p_(survive_p), analog_(analog),
         opt_(opt) {}
 
-  double FreePath(Rng& rng) const {
+  // Starts a new history of *ph (its state already set).
+  void Begin() {
+    fate = Fate::kExited;
+    n_scatter0_ = ph_->n_scatter;
+  }
+
+  [[gnu::always_inline]] double FreePath(Rng& rng) const {
     return sigma_t_ > 0 ? SampleExponential(rng, exp_tables_) * inv_sigma_t_ : HUGE_VAL;
   }
+  // Always inlined (also when a driver steps two lanes): out of line, the Rng would be passed by
+  // address and its state kept in memory.
   template <class G>
-  bool Collide(const G&, const Vec3&, Vec3* d, Rng& rng) {
-    ++events;
+  [[gnu::always_inline]] bool Collide(const G&, const Vec3&, Vec3* d, Rng& rng) {
+    ++c_->events;
     if (analog_) {
       if (rng.Uniform() >= albedo_) {
         sink_.OnAbsorb(*ph_, ph_->w);
@@ -148,70 +160,65 @@ class SingleBandPath {
         if (rng.Uniform() < survive_p_) {
           sink_.OnRoulette(*ph_, ph_->w * (opt_.roulette_boost - 1.0));
           ph_->w *= opt_.roulette_boost;
-          ++roulette_survivals;
+          ++c_->roulette_survivals;
         } else {
           sink_.OnRoulette(*ph_, -ph_->w);
-          ++roulette_kills;
+          ++c_->roulette_kills;
           fate = Fate::kRouletteKilled;
           return false;
         }
       }
     }
     if (ph_->n_scatter >= opt_.max_scatterings) {
-      ++scatter_cap_stops;
+      ++c_->scatter_cap_stops;
       sink_.OnDiscard(*ph_, Fate::kScatterCap);
       fate = Fate::kScatterCap;
       return false;
     }
-    const double mu = phase_(rng.Uniform());
-    const CosSin phi = SampleAzimuth(rng);
+    // One 64-bit draw for both angles: the top 32 bits are the phase sampler's u (in [0, 1), a
+    // 2^-32 grid), the low 32 the azimuth (AzimuthFromBits: branch-free, on a 2^32 grid).
+    const uint64_t bits = rng.NextU64();
+    const double mu = phase_(static_cast<double>(static_cast<int64_t>(bits >> 32)) * 0x1.0p-32);
+    const CosSin phi = AzimuthFromBits(static_cast<uint32_t>(bits), azimuth_);
     *d = RotateDirection(*d, mu, phi.c, phi.s);
     ++ph_->n_scatter;
     return true;
   }
-  void OnWall(double) { ++hits; }
+  void OnWall(double) { ++c_->boundary_hits; }
   void Exit(const Vec3&, const Vec3&, const BoundaryHit& hit, const Vec3& wo) {
     sink_.OnExit(*ph_, wo, hit);
     fate = Fate::kExited;
   }
   bool OnReflect(Rng&) {
-    ++reflections;
+    ++c_->internal_reflections;
     return true;
   }
   void End(Fate why) {
-    if (why == Fate::kStepCap) ++step_cap_hits;
-    if (why == Fate::kLost) ++lost;
+    if (why == Fate::kStepCap) ++c_->step_cap_hits;
+    if (why == Fate::kLost) ++c_->lost;
     sink_.OnDiscard(*ph_, why);
     fate = why;
   }
 
-  // Adds this history's counts to *c.
-  void Flush(TransportCounters* c) const {
-    c->events += events;
-    c->scatterings += static_cast<uint64_t>(ph_->n_scatter - n_scatter0_);
-    c->boundary_hits += hits;
-    c->internal_reflections += reflections;
-    c->roulette_kills += roulette_kills;
-    c->roulette_survivals += roulette_survivals;
-    c->step_cap_hits += step_cap_hits;
-    c->lost += lost;
-    c->scatter_cap_stops += scatter_cap_stops;
-    c->CountEnd(ph_->n_scatter);
+  // The history ended: adds its scatterings and final order to the counters.
+  void Flush() const {
+    c_->scatterings += static_cast<uint64_t>(ph_->n_scatter - n_scatter0_);
+    c_->CountEnd(ph_->n_scatter);
   }
 
   Fate fate = Fate::kExited;
-  uint64_t events = 0, hits = 0, reflections = 0, roulette_kills = 0, roulette_survivals = 0,
-           step_cap_hits = 0, lost = 0, scatter_cap_stops = 0;
 
  private:
   Photon* ph_;
   Sink& sink_;
+  TransportCounters* const c_;
   const PhaseSampler& phase_;
   const ziggurat_internal::Tables& exp_tables_;
+  const direction_internal::AzimuthTable& azimuth_;
   const double sigma_t_, inv_sigma_t_, albedo_, survive_p_;
   const bool analog_;
   const TransportOptions& opt_;
-  const int n_scatter0_ = ph_->n_scatter;
+  int n_scatter0_ = ph_->n_scatter;
 };
 
 // A tracer bound to one geometry, medium, phase sampler and options, with the per-medium
@@ -228,6 +235,7 @@ class Tracer {
         phase_(phase),
         opt_(opt),
         exp_tables_(ExponentialTables()),
+        azimuth_(AzimuthTables()),
         sigma_t_(medium.sigma_t()),
         inv_sigma_t_(sigma_t_ > 0 ? 1.0 / sigma_t_ : 0.0),
         albedo_(medium.albedo()),
@@ -238,18 +246,29 @@ class Tracer {
   // returns why. See the file comment.
   template <typename Sink>
   Fate Trace(Photon* ph, Rng& rng, Sink& sink, TransportCounters* counters) const {
-    SingleBandPath<PhaseSampler, Sink> path(ph, sink, phase_, exp_tables_, sigma_t_,
-                                            inv_sigma_t_, albedo_, survive_p_, analog_, opt_);
+    SingleBandPath<PhaseSampler, Sink> path = Path(ph, sink, counters);
     Walk(geometry_, path, ph->p, ph->d, rng, opt_.max_steps);
-    path.Flush(counters);
+    path.Flush();
     return path.fate;
   }
+
+  // The one-band path for histories of *ph with this tracer's medium and options (Trace's, for
+  // drivers that step the walk themselves, e.g. WalkPair in walk_pair.h).
+  template <typename Sink>
+  SingleBandPath<PhaseSampler, Sink> Path(Photon* ph, Sink& sink,
+                                          TransportCounters* counters) const {
+    return SingleBandPath<PhaseSampler, Sink>(ph, sink, counters, phase_, exp_tables_, azimuth_, sigma_t_,
+                                              inv_sigma_t_, albedo_, survive_p_, analog_, opt_);
+  }
+  const G& geometry() const { return geometry_; }
+  int64_t max_steps() const { return opt_.max_steps; }
 
  private:
   const G& geometry_;
   const PhaseSampler phase_;
   const TransportOptions opt_;
   const ziggurat_internal::Tables& exp_tables_;
+  const direction_internal::AzimuthTable& azimuth_;
   double sigma_t_, inv_sigma_t_, albedo_, survive_p_;
   bool analog_;
 };

@@ -44,58 +44,69 @@
 
 namespace weft {
 
+// One step of the walk (items 1-3 above, without the step cap): returns false when the photon
+// ended (path.Collide or path.OnReflect returned false, it exited, or it is lost). Walk() and
+// the interleaved pair driver (walk_pair.h) both run exactly this, so a photon's draws and
+// arithmetic are the same whichever driver steps it.
+template <TransportGeometry G, class Path>
+[[gnu::always_inline]] inline bool WalkStep(const G& geom, Path& path, Vec3& p, Vec3& d,
+                                            Rng& rng) {
+  // The free path ends inside (the medium is convex, so the whole path is inside) or, when the
+  // end point is outside, the wall decides: only then is Exit solved. The second test keeps the
+  // exact s < t semantics where rounding makes Contains ambiguous (a photon on the wall with a
+  // path shorter than the wall's rounding).
+  const double s = path.FreePath(rng);
+  const Vec3 q = p + d * s;
+  BoundaryHit hit;
+  bool collides = s < HUGE_VAL && geom.Contains(q);
+  if (!collides) {
+    hit = geom.Exit(p, d);
+    collides = s < hit.t;
+  }
+  if (collides) {
+    p = q;
+    return path.Collide(geom, p, &d, rng);
+  }
+  if (!(hit.t < HUGE_VAL)) {  // no wall ahead and no collision: only in a clear medium
+    path.End(Fate::kLost);
+    return false;
+  }
+  // At the wall.
+  p = geom.Snap(p + d * hit.t, hit);
+  path.OnWall(hit.t);
+  const double n_in = geom.n_inside();
+  const double cos_i = Dot(d, hit.n);  // >= 0 up to rounding
+  if (hit.n_outside == n_in && cos_i > 0) {
+    // Matched index: no reflection, no bending (R = 0 exactly).
+    path.Exit(p, d, hit, d);
+    return false;
+  }
+  const double eta = hit.n_outside / n_in;
+  Vec3 wo;
+  // Refract(-d, -n): the incident side is the inside, whose normal is -n.
+  if (cos_i > 0 && Refract(-d, -hit.n, eta, &wo)) {
+    const double fr = FresnelDielectric(cos_i, eta);
+    if (!(rng.Uniform() < fr)) {
+      path.Exit(p, d, hit, wo);
+      return false;
+    }
+  }
+  // Reflect back inside: remove twice the outward component (if rounding made it negative the
+  // photon already heads inwards and is left alone).
+  if (cos_i > 0) d -= hit.n * (2.0 * cos_i);
+  return path.OnReflect(rng);
+}
+
+// The whole walk of one photon: WalkStep until it ends, or path.End(Fate::kStepCap) after
+// max_steps steps.
 template <TransportGeometry G, class Path>
 void Walk(const G& geom, Path& path, Vec3& p, Vec3& d, Rng& rng, int64_t max_steps) {
-  const double n_in = geom.n_inside();
   for (int64_t step = 0;; ++step) {
     if (step >= max_steps) {
       path.End(Fate::kStepCap);
       return;
     }
-    // The free path ends inside (the medium is convex, so the whole path is inside) or, when the
-    // end point is outside, the wall decides: only then is Exit solved. The second test keeps the
-    // exact s < t semantics where rounding makes Contains ambiguous (a photon on the wall with a
-    // path shorter than the wall's rounding).
-    const double s = path.FreePath(rng);
-    const Vec3 q = p + d * s;
-    BoundaryHit hit;
-    bool collides = s < HUGE_VAL && geom.Contains(q);
-    if (!collides) {
-      hit = geom.Exit(p, d);
-      collides = s < hit.t;
-    }
-    if (collides) {
-      p = q;
-      if (!path.Collide(geom, p, &d, rng)) return;
-      continue;
-    }
-    if (!(hit.t < HUGE_VAL)) {  // no wall ahead and no collision: only in a clear medium
-      path.End(Fate::kLost);
-      return;
-    }
-    // At the wall.
-    p = geom.Snap(p + d * hit.t, hit);
-    path.OnWall(hit.t);
-    const double cos_i = Dot(d, hit.n);  // >= 0 up to rounding
-    if (hit.n_outside == n_in && cos_i > 0) {
-      // Matched index: no reflection, no bending (R = 0 exactly).
-      path.Exit(p, d, hit, d);
-      return;
-    }
-    const double eta = hit.n_outside / n_in;
-    Vec3 wo;
-    // Refract(-d, -n): the incident side is the inside, whose normal is -n.
-    if (cos_i > 0 && Refract(-d, -hit.n, eta, &wo)) {
-      const double fr = FresnelDielectric(cos_i, eta);
-      if (!(rng.Uniform() < fr)) {
-        path.Exit(p, d, hit, wo);
-        return;
-      }
-    }
-    // Reflect back inside: remove twice the outward component (if rounding made it negative the
-    // photon already heads inwards and is left alone).
-    if (cos_i > 0) d -= hit.n * (2.0 * cos_i);
-    if (!path.OnReflect(rng)) return;
+    if (!WalkStep(geom, path, p, d, rng)) return;
   }
 }
 

@@ -2,6 +2,7 @@
 // rare-event accounting. Tolerances: k standard errors of the estimator (k stated per test).
 #include <cmath>
 #include <cstring>
+#include <vector>
 
 #include <gtest/gtest.h>
 
@@ -11,6 +12,7 @@
 #include "core/transport/slab.h"
 #include "core/transport/slab_experiment.h"
 #include "core/transport/tracer.h"
+#include "core/transport/walk_pair.h"
 
 namespace weft {
 namespace {
@@ -116,7 +118,10 @@ TEST(SlabTracer, EnergyIsConservedByBookkeeping) {
       if (mode == TransportMode::kWeighted) {
         // Roulette is unbiased: its net weight is 0 in expectation (4 sigma).
         EXPECT_NEAR(r->Mean(r->tally.roulette), 0.0, 4 * r->StdErr(r->tally.roulette));
-        EXPECT_GT(r->tally.counters.roulette_kills, 0u);
+        // Kills are certain in the thick slabs (~12000 of 20000 photons); in d = 0.3 a photon
+        // needs ~41 collisions to fall below 0.05, which happens ~0.3 times per 20000 photons
+        // (35 kills in 2e6 photons), so no kill is required there.
+        if (d > 1) EXPECT_GT(r->tally.counters.roulette_kills, 0u);
       }
     }
   }
@@ -220,6 +225,105 @@ TEST(Runner, OneAndTwoThreadsGiveIdenticalBits) {
   s.seed = 99;
   const auto other_seed = RunSlab(s);
   EXPECT_NE(one->tally.r_diffuse.sum, other_seed->tally.r_diffuse.sum);
+}
+
+// The pair driver (walk_pair.h) steps each photon exactly as Walk does: two lanes with their own
+// streams and different photon counts (so one runs on alone at the end), on a mismatched slab
+// (reflections, both faces), with the default and with a tiny step cap; every photon's fate,
+// weight, order, final position and direction, event count and exit weight must equal, bit for
+// bit, a plain Walk of the same lane's photons in the same order with the same stream.
+struct WalkRecord {
+  Fate fate;
+  double w, exit_w;
+  int n_scatter;
+  Vec3 p, d;
+  uint64_t events;
+};
+struct RecordingSink : NullSink {
+  double exit_w = -1;
+  void OnExit(const Photon& ph, const Vec3&, const BoundaryHit&) { exit_w = ph.w; }
+};
+using TestTracer = Tracer<SlabGeometry, InlineHgPhase>;
+struct RecordingLane {
+  RecordingLane(const TestTracer& tracer, int count)
+      : path(tracer.Path(&ph, sink, &counters)), left(count) {}
+  bool Start(Rng&) {
+    if (left == 0) return false;
+    --left;
+    ph = Photon{};
+    ph.d = Normalize(Vec3{0.3, 0.1, -1});
+    sink = RecordingSink{};
+    steps = 0;
+    path.Begin();
+    return true;
+  }
+  void Finish() {
+    path.Flush();
+    recs.push_back({path.fate, ph.w, sink.exit_w, ph.n_scatter, ph.p, ph.d,
+                    counters.events - events0});
+    events0 = counters.events;
+  }
+  Vec3& pos() { return ph.p; }
+  Vec3& dir() { return ph.d; }
+  Photon ph;
+  RecordingSink sink;
+  TransportCounters counters;
+  uint64_t events0 = 0;
+  SingleBandPath<InlineHgPhase, RecordingSink> path;
+  int64_t steps = 0;
+  int left;
+  std::vector<WalkRecord> recs;
+};
+
+std::vector<WalkRecord> PlainWalks(const TestTracer& tracer, Rng stream, int count) {
+  RecordingLane lane(tracer, count);
+  while (lane.Start(stream)) {
+    Walk(tracer.geometry(), lane.path, lane.ph.p, lane.ph.d, stream, tracer.max_steps());
+    lane.Finish();
+  }
+  return lane.recs;
+}
+
+void ExpectSameWalks(const std::vector<WalkRecord>& a, const std::vector<WalkRecord>& b) {
+  ASSERT_EQ(a.size(), b.size());
+  for (size_t i = 0; i < a.size(); ++i) {
+    EXPECT_EQ(a[i].fate, b[i].fate) << i;
+    EXPECT_EQ(a[i].n_scatter, b[i].n_scatter) << i;
+    EXPECT_EQ(a[i].events, b[i].events) << i;
+    for (auto m : {&WalkRecord::w, &WalkRecord::exit_w}) {
+      EXPECT_EQ(std::memcmp(&(a[i].*m), &(b[i].*m), sizeof(double)), 0) << i;
+    }
+    EXPECT_EQ(std::memcmp(&a[i].p, &b[i].p, sizeof(Vec3)), 0) << i;
+    EXPECT_EQ(std::memcmp(&a[i].d, &b[i].d, sizeof(Vec3)), 0) << i;
+  }
+}
+
+TEST(WalkPair, StepsEachPhotonExactlyAsWalkDoes) {
+  const SlabGeometry slab(1.0, 1.4, 1.0, 1.5);
+  const HenyeyGreensteinPhase hg(0.9);
+  const TransportMedium medium{5.0, 0.5, &hg};
+  for (const int64_t max_steps : {int64_t{100'000'000}, int64_t{3}}) {
+    for (const TransportMode mode : {TransportMode::kWeighted, TransportMode::kAnalog}) {
+      TransportOptions opt;
+      opt.mode = mode;
+      opt.max_steps = max_steps;
+      const TestTracer tracer(slab, medium, InlineHgPhase{0.9}, opt);
+      RecordingLane a(tracer, 700), b(tracer, 400);
+      Rng rng_a(5, 0, 1), rng_b(5, 0, 2);
+      WalkPair(slab, a, rng_a, b, rng_b, tracer.max_steps());
+      ExpectSameWalks(a.recs, PlainWalks(tracer, Rng(5, 0, 1), 700));
+      ExpectSameWalks(b.recs, PlainWalks(tracer, Rng(5, 0, 2), 400));
+      // The case is not trivial: exits at both faces, and step-capped walks with the tiny cap.
+      int top = 0, bottom = 0, capped = 0;
+      for (const WalkRecord& r : a.recs) {
+        if (r.fate == Fate::kExited) (r.p.z == 0 ? top : bottom)++;
+        if (r.fate == Fate::kStepCap) ++capped;
+      }
+      EXPECT_GT(top, 0);
+      EXPECT_GT(bottom, 0);
+      EXPECT_EQ(capped > 0, max_steps == 3);
+    }
+  }
 }
 
 TEST(SlabTally, DerivedTotalsAreThePerPhotonSums) {
