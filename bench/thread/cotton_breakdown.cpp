@@ -7,6 +7,7 @@
 //                    [--tally-roulette T]
 #include <chrono>
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
@@ -150,15 +151,21 @@ int main(int argc, char** argv) {
   double num = 0, den = 0;
   size_t nonzero = 0;
   for (size_t ti = 0; ti < nti; ++ti)
-    for (size_t pi = 0; pi < npi; ++pi)
+    for (size_t pi = 0; pi < npi; ++pi) {
+      // Inclination of the light to the axis at the incident cell's centre, folded to
+      // [0, 90] deg: cos alpha = |wi.x| = |sin theta cos phi|.
+      const double tc = 0.5 * (g.theta_in.edges()[ti] + g.theta_in.edges()[ti + 1]);
+      const double pc = 0.5 * (g.phi_in.edges()[pi] + g.phi_in.edges()[pi + 1]);
+      const double al = std::acos(std::min(1.0, std::abs(std::sin(tc) * std::cos(pc)))) * 180 / weft::kPi;
+      const size_t ia = std::min<size_t>(8, static_cast<size_t>(al / 10));
       for (size_t to = 0; to < nto; ++to)
         for (size_t po = 0; po < npo; ++po) {
           const double t0e = g.theta_out.edges()[to], t1e = g.theta_out.edges()[to + 1];
           const double dp = g.phi_out.edges()[po + 1] - g.phi_out.edges()[po];
           const double proj = 0.5 * (std::sin(t1e) * std::sin(t1e) - std::sin(t0e) * std::sin(t0e)) * dp;
+          const size_t i0 = r->Index(ti, pi, to, po, 0);
           for (size_t k = 0; k < K; ++k) {
-            const size_t i = r->Index(ti, pi, to, po, k);
-            const double f = r->volume[i], s = r->volume_se[i];
+            const double f = r->volume[i0 + k], s = r->volume_se[i0 + k];
             if (!(f > 0)) continue;
             ++nonzero;
             const double a = proj * s * s / f, e = proj * f;
@@ -166,20 +173,23 @@ int main(int argc, char** argv) {
             n_ti[ti] += a; d_ti[ti] += e;
             n_to[to] += a; d_to[to] += e;
             n_b[k] += a; d_b[k] += e;
-            // Inclination of the light to the axis at the incident cell's centre, folded to
-            // [0, 90] deg: cos alpha = |wi.x| = |sin theta cos phi|.
-            const double tc = 0.5 * (g.theta_in.edges()[ti] + g.theta_in.edges()[ti + 1]);
-            const double pc = 0.5 * (g.phi_in.edges()[pi] + g.phi_in.edges()[pi + 1]);
-            const double al = std::acos(std::min(1.0, std::abs(std::sin(tc) * std::cos(pc)))) * 180 / weft::kPi;
-            const size_t ia = std::min<size_t>(8, static_cast<size_t>(al / 10));
             n_a[ia] += a; d_a[ia] += e;
           }
         }
+    }
   std::printf("photons %llu  threads %d  forced_exits %d  tally_roulette %g  fold %d  wall %.1f s  cpu %.1f s\n",
               static_cast<unsigned long long>(r->photons_launched), threads, job.forced_exits, job.tally_roulette,
               fold ? 1 : 0, wall, cpu);
   std::printf("error volume %.4f  total %.4f  (recomputed %.4f)  cells*bands with f > 0: %zu of %zu\n",
               r->volume_error, r->total_error, std::sqrt(num / den), nonzero, r->volume.size());
+  // FNV-1a of the volume table's and errors' bits: same hash = bit-identical tables (before/after
+  // checks of changes meant to keep the arithmetic).
+  uint64_t hash = 1469598103934665603ull;
+  for (const std::vector<double>* v : {&r->volume, &r->volume_se}) {
+    const auto* bytes = reinterpret_cast<const unsigned char*>(v->data());
+    for (size_t i = 0; i < v->size() * sizeof(double); ++i) hash = (hash ^ bytes[i]) * 1099511628211ull;
+  }
+  std::printf("table hash %016llx\n", static_cast<unsigned long long>(hash));
   std::printf("collisions/photon %.2f  exits/photon %.2f\n",
               static_cast<double>(r->counters.collisions) / r->photons_launched,
               static_cast<double>(r->counters.exits) / r->photons_launched);

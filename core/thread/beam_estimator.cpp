@@ -13,6 +13,7 @@
 #include <algorithm>
 #include <atomic>
 #include <cmath>
+#include <cstring>
 
 #include "core/base/math.h"
 #include "core/optics/fresnel.h"
@@ -89,7 +90,155 @@ struct BeamBatch {
   uint64_t photons = 0;
 };
 
+// Folding: bin j of a phi axis of n equal bins from 0 (n even) under image m of the cylinder's
+// symmetries (RunBeam): 1 = y -> -y, 2 = axis reversal, 3 = both.
+size_t ImageBin(size_t j, size_t n, int m) {
+  switch (m) {
+    case 1: return n - 1 - j;
+    case 2: return (n / 2 + n - 1 - j) % n;
+    case 3: return (j + n / 2) % n;
+    default: return j;
+  }
+}
+
+// A worker's private copy of the table's integer sums (RunBeam, "Tallies" in docs/thread.md),
+// added into the shared table after every round; `dirty` flags blocks of kBlock cells touched.
+struct WorkerTable {
+  static constexpr size_t kBlock = 64;
+  std::vector<long long> s1, s2;
+  std::vector<uint64_t> n;
+  std::vector<uint8_t> dirty;
+};
+// Private tables only while the extra copies stay below this (else the workers add atomically
+// into the one shared table, as before): 2 threads on the 10-degree / 33-band table = 112 MB.
+constexpr double kPrivateTableBytes = 1024.0 * 1024.0 * 1024.0;
+
+// atan2(y, x) to ~1e-5 rad (x, y not both 0): octant reduction and the polynomial of
+// Abramowitz & Stegun 4.4.49 (|error| <= 1e-5 on [0, 1]). Only guesses a phi bin (ExitBins).
+double ApproxAtan2(double y, double x) {
+  const double ax = std::abs(x), ay = std::abs(y);
+  const double a = std::min(ax, ay) / std::max(ax, ay), s = a * a;
+  double r = ((((0.0208351 * s - 0.0851330) * s + 0.1801410) * s - 0.3302995) * s + 0.9998660) * a;
+  if (ay > ax) r = 0.5 * kPi - r;
+  if (x < 0) r = kPi - r;
+  return y < 0 ? -r : r;
+}
+
+// a[k] += w[k] and b[k] += w[k] for k < n (a, b, w distinct); returns max w[k] (weights >= 0).
+// Two bands per SSE2 vector (each band's sums keep their order: the same bits as a scalar loop).
+double AddTwiceMax(const double* w, double* a, double* b, size_t n) {
+  typedef double V2 __attribute__((vector_size(16)));
+  V2 m = {0, 0};
+  size_t k = 0;
+  for (; k + 2 <= n; k += 2) {
+    V2 x, va, vb;
+    std::memcpy(&x, w + k, sizeof x);
+    std::memcpy(&va, a + k, sizeof va);
+    std::memcpy(&vb, b + k, sizeof vb);
+    va += x;
+    vb += x;
+    std::memcpy(a + k, &va, sizeof va);
+    std::memcpy(b + k, &vb, sizeof vb);
+    m = m < x ? x : m;
+  }
+  double wmax = std::max(m[0], m[1]);
+  for (; k < n; ++k) {
+    a[k] += w[k];
+    b[k] += w[k];
+    wmax = std::max(wmax, w[k]);
+  }
+  return wmax;
+}
+
+// The number of values of the decreasing list `e` above z (branch-free binary search); false if z
+// is within ExitBins::kMargin of one of them (only its two neighbours in the list can be).
+bool CountAbove(const std::vector<double>& e, double z, size_t* count) {
+  if (e.empty()) {
+    *count = 0;
+    return true;
+  }
+  const double* base = e.data();
+  for (size_t n = e.size(); n > 1;) {
+    const size_t half = n / 2;
+    base = base[half] > z ? base + half : base;
+    n -= half;
+  }
+  const size_t c = static_cast<size_t>(base - e.data()) + (base[0] > z ? 1 : 0);
+  if (c > 0 && e[c - 1] - z <= ExitBins::kMargin) return false;
+  if (c < e.size() && z - e[c] <= ExitBins::kMargin) return false;
+  *count = c;
+  return !std::isnan(z);
+}
+
 }  // namespace
+
+ExitBins::ExitBins(const BrdfGrid& g, size_t n_cross)
+    : g_(&g), in_(Make(g.theta_in, g.phi_in)), out_(Make(g.theta_out, g.phi_out)), n_cross_(n_cross) {
+  for (size_t k = 1; k < n_cross; ++k) cross_cos_.push_back(std::cos(k * kPi / static_cast<double>(n_cross)));
+}
+
+ExitBins::Pair ExitBins::Make(const BrdfAxis& theta, const BrdfAxis& phi) {
+  Pair a;
+  for (double e : theta.edges()) a.cos_theta.push_back(std::cos(e));
+  const std::vector<double>& pe = phi.edges();
+  double widest = 0;
+  for (size_t i = 0; i < pe.size(); ++i) {
+    a.ux.push_back(std::cos(pe[i]));
+    a.uy.push_back(std::sin(pe[i]));
+    if (i > 0) widest = std::max(widest, pe[i] - pe[i - 1]);
+  }
+  a.phi0 = pe.front();
+  a.inv_dphi = static_cast<double>(phi.bins()) / (pe.back() - pe.front());
+  a.fast_phi = phi.bins() >= 1 && widest < kPi - 1e-6;
+  return a;
+}
+
+// w: a unit vector (to 1e-12). Outside the margins of every edge, the exact functions' angles
+// (atan2, within ~1e-15 of the true ones) lie on the same side of every edge as w, and so do
+// those of any vector within 1e-11 of w (the beam estimator's exit frame is computed without
+// trigonometry, ~1e-15 from the exact one's).
+bool ExitBins::Find(const Pair& a, const Vec3& w, AxisBins* out) {
+  // theta > edge  <=>  cos theta = w.z < cos(edge); |d cos| <= |d theta|.
+  const size_t ne = a.cos_theta.size();
+  size_t count;
+  if (!CountAbove(a.cos_theta, w.z, &count)) return false;
+  if (count == 0 || count == ne) {  // outside [lo, hi]
+    out->t = out->p = -1;
+    return true;
+  }
+  if (!a.fast_phi) return false;
+  // Guess the phi bin, then check it: w strictly counter-clockwise of its lower edge and clockwise
+  // of its upper one (cross products = r sin(angle to the edge), r = |w_xy|); a bin narrower than
+  // pi then holds w. Near the poles (r <= margin) the products cannot pass: exact.
+  const int n = static_cast<int>(a.ux.size()) - 1;
+  int j = static_cast<int>(std::floor((ApproxAtan2(w.y, w.x) - a.phi0) * a.inv_dphi)) % n;
+  if (j < 0) j += n;
+  const double lo = a.ux[j] * w.y - a.uy[j] * w.x, hi = a.ux[j + 1] * w.y - a.uy[j + 1] * w.x;
+  if (!(lo > kMargin && hi < -kMargin)) return false;
+  out->t = static_cast<int>(count) - 1;
+  out->p = j;
+  return true;
+}
+
+AxisBins ExitBins::Exact(const BrdfAxis& theta, const BrdfAxis& phi, const Vec3& w) {
+  double th, ph;
+  AnglesFromDirection(w, &th, &ph);
+  AxisBins b;
+  b.t = theta.Find(th);
+  b.p = phi.Find(ph);
+  if (b.t < 0 || b.p < 0) b.t = b.p = -1;
+  return b;
+}
+
+bool ExitBins::Cross(double z, size_t* bin) const {
+  // acos z > k pi / n  <=>  z < cos(k pi / n); |d acos| >= |d z|.
+  return CountAbove(cross_cos_, z, bin);
+}
+
+size_t ExitBins::CrossExact(double z) const {
+  const double incl = std::acos(Clamp(z, -1.0, 1.0));
+  return std::min(n_cross_ - 1, static_cast<size_t>(std::max(0.0, incl) / kPi * static_cast<double>(n_cross_)));
+}
 
 StatusOr<VolumeRun> RunBeam(const ThreadJob& job, const ThreadModel& model,
                             const std::vector<uint8_t>& selected, const std::vector<uint8_t>& cells,
@@ -137,30 +286,26 @@ StatusOr<VolumeRun> RunBeam(const ThreadJob& job, const ThreadModel& model,
   // Folding: the four images of a cell (phi_in, phi_out) -> (-phi_in, -phi_out) (y -> -y),
   // (pi - phi_in, pi - phi_out) (axis reversal) and their product. For phi axes of n equal bins from
   // 0 (n even) a bin j maps to n-1-j, (n/2-1-j) mod n and (j+n/2) mod n; every orbit has 4 cells.
-  const size_t npi = g.phi_in.bins(), npo = g.phi_out.bins(), nto = g.theta_out.bins();
-  auto image = [&](size_t ib, size_t ob, int im) {
-    const size_t ti = ib / npi, pi = ib % npi, to = ob / npo, po = ob % npo;
-    auto map = [](size_t j, size_t n, int m) -> size_t {
-      switch (m) {
-        case 1: return n - 1 - j;
-        case 2: return (n / 2 + n - 1 - j) % n;
-        case 3: return (j + n / 2) % n;
-        default: return j;
-      }
-    };
-    return (ti * npi + map(pi, npi, im)) * n_out + to * npo + map(po, npo, im);
-  };
-  auto Canonical = [&](size_t ib, size_t ob) {
-    size_t c = image(ib, ob, 0);
-    for (int im = 1; im < 4; ++im) c = std::min(c, image(ib, ob, im));
+  const size_t npi = g.phi_in.bins(), npo = g.phi_out.bins();
+  std::vector<size_t> img_pi(4 * npi), img_po(4 * npo);  // ImageBin per image and bin
+  for (int m = 0; m < 4; ++m) {
+    for (size_t j = 0; j < npi; ++j) img_pi[m * npi + j] = ImageBin(j, npi, m);
+    for (size_t j = 0; j < npo; ++j) img_po[m * npo + j] = ImageBin(j, npo, m);
+  }
+  // The table cell of an exit in bins (ti, pi, to, po): with folding the smallest of its orbit.
+  auto CellOf = [&](size_t ti, size_t pi, size_t to, size_t po) {
+    size_t c = (ti * npi + pi) * n_out + to * npo + po;
+    if (!fold) return c;
+    for (int m = 1; m < 4; ++m)
+      c = std::min(c, (ti * npi + img_pi[m * npi + pi]) * n_out + to * npo + img_po[m * npo + po]);
     return c;
   };
-  (void)nto;
+  auto Canonical = [&](size_t ib, size_t ob) { return CellOf(ib / npi, ib % npi, ob / npo, ob % npo); };
   // A tally counts if any cell of its orbit is selected.
   std::vector<uint8_t> cell_selected(n_in * n_out, 0);
   for (size_t ib = 0; ib < n_in; ++ib) {
     for (size_t ob = 0; ob < n_out; ++ob) {
-      const size_t c = fold ? Canonical(ib, ob) : ib * n_out + ob;
+      const size_t c = Canonical(ib, ob);
       if (cells.empty() ? selected[ib] : cells[ib * n_out + ob]) cell_selected[c] = 1;
     }
   }
@@ -173,13 +318,46 @@ StatusOr<VolumeRun> RunBeam(const ThreadJob& job, const ThreadModel& model,
   S1.assign(n_in * n_out * K, 0);
   S2.assign(n_in * n_out * K, 0);
   tallies.assign(n_in * n_out, 0);
-  auto work = [&](int task, uint64_t round) {
+  // Who adds where: one worker adds plainly into the shared table; with more workers, worker 0
+  // keeps doing so and the others add into private copies, added into the shared table after every
+  // round (integer sums: the same bits in any order), unless the copies would exceed
+  // kPrivateTableBytes: then every worker adds atomically into the shared table.
+  const int workers = Workers(job.threads, S);
+  const double table_bytes = static_cast<double>(S1.size() * 2 + tallies.size()) * sizeof(long long);
+  const bool private_tables = workers > 1 && (workers - 1) * table_bytes <= kPrivateTableBytes;
+  const bool atomic_adds = workers > 1 && !private_tables;
+  std::vector<WorkerTable> worker_tables(private_tables ? static_cast<size_t>(workers - 1) : 0);
+  auto add = [atomic_adds](long long* a, size_t i, long long v) {
+    if (atomic_adds) std::atomic_ref<long long>(a[i]).fetch_add(v, std::memory_order_relaxed);
+    else a[i] += v;
+  };
+  const ExitBins bins(g, n_cross);
+  const double inv_R = 1.0 / tracer.radius();
+  const ThreadWall wall(tracer.radius(), tracer.n_host());
+  auto work = [&](int task, uint64_t round, int worker) {
     BeamBatch out;
     out.frac.assign(n_alpha * K * 9, 0.0);
     out.frac_n.assign(n_alpha, 0);
     out.cross.assign(n_cross * n_cross * K * 2, 0.0);
+    long long *t1 = S1.data(), *t2 = S2.data();
+    uint64_t* tn = tallies.data();
+    uint8_t* dirty = nullptr;
+    if (private_tables && worker > 0) {
+      WorkerTable& wt = worker_tables[static_cast<size_t>(worker - 1)];
+      if (wt.s1.empty()) {
+        wt.s1.assign(S1.size(), 0);
+        wt.s2.assign(S2.size(), 0);
+        wt.n.assign(tallies.size(), 0);
+        wt.dirty.assign(tallies.size() / WorkerTable::kBlock + 1, 0);
+      }
+      t1 = wt.s1.data();
+      t2 = wt.s2.data();
+      tn = wt.n.data();
+      dirty = wt.dirty.data();
+    }
     Rng rng(job.seed, task_offset + static_cast<uint64_t>(task), round);
     std::vector<double> scratch(6 * K), absorbed(K), pr(K), pt(K), pcross(n_cross * K), acc(K);
+    std::vector<uint8_t> cross_used(n_cross);
     std::vector<uint32_t> rec_cell, order_buf;
     std::vector<double> rec_w;
     const uint64_t count = BatchPhotons(round);
@@ -203,79 +381,96 @@ StatusOr<VolumeRun> RunBeam(const ThreadJob& job, const ThreadModel& model,
       std::fill(absorbed.begin(), absorbed.end(), 0.0);
       std::fill(pr.begin(), pr.end(), 0.0);
       std::fill(pt.begin(), pt.end(), 0.0);
-      std::fill(pcross.begin(), pcross.end(), 0.0);
       rec_cell.clear();
       rec_w.clear();
       const size_t ai = cross_bin(alpha);
       Vec3 d;
       if (cos_i > 0 && F < 1.0 && Refract(wi, n, n_h, &d)) {
-        tracer.Trace(x0, b, Normalize(d), 1.0 - F, rng, scratch.data(), absorbed.data(), &out.counters,
-                     [&](double psi, const Vec3& wo, const double* w, int) {
-                       const bool lit = std::cos(psi) > 0;
-                       for (size_t bnd = 0; bnd < K; ++bnd) (lit ? pr : pt)[bnd] += w[bnd];
-                       // Inclination cross-section (no folding: it is the reciprocity check).
-                       const size_t ao = cross_bin(std::acos(Clamp(wo.z, -1.0, 1.0)));
-                       for (size_t bnd = 0; bnd < K; ++bnd) pcross[ao * K + bnd] += w[bnd];
-                       // Tally roulette (see the job field): most forced-exit records carry a
-                       // tiny weight (deep collisions) and cost as much as the others to bin and
-                       // add; they survive with probability w_max / threshold, scaled up to it.
-                       double boost = 1.0;
-                       if (roulette > 0) {
-                         double wmax = 0;
-                         for (size_t bnd = 0; bnd < K; ++bnd) wmax = std::max(wmax, w[bnd]);
-                         if (wmax < roulette) {
+        // Trace's walk, with the exit point itself (its cos psi, sin psi = p / R) instead of psi.
+        tracer.TraceIn(wall, Vec3(x0, b, 0.0), Normalize(d), 1.0 - F, rng, scratch.data(), absorbed.data(),
+                       &out.counters,
+                       [&](const Vec3& q, const BoundaryHit&, const Vec3& wo, const double* w, int) {
+                         // cos psi, sin psi of the exit point, within ~1e-15 of cos / sin of its
+                         // angle (ExitBins decides the bins from them; near an edge: exact path).
+                         const double cp = q.x * inv_R, sp = q.y * inv_R;
+                         const bool lit =
+                             std::abs(cp) > ExitBins::kMargin ? cp > 0 : std::cos(AngleOf(q.x, q.y)) > 0;
+                         // Inclination cross-section (no folding: it is the reciprocity check).
+                         size_t ao;
+                         if (!bins.Cross(wo.z, &ao)) ao = bins.CrossExact(wo.z);
+                         cross_used[ao] = 1;
+                         const double wmax = AddTwiceMax(w, lit ? pr.data() : pt.data(), &pcross[ao * K], K);
+                         // Tally roulette (see the job field): most forced-exit records carry a
+                         // tiny weight (deep collisions) and cost as much as the others to bin and
+                         // add; they survive with probability w_max / threshold, scaled up to it.
+                         double boost = 1.0;
+                         if (roulette > 0 && wmax < roulette) {
                            if (!(wmax > 0) || rng.Uniform() * roulette >= wmax) return;
                            boost = roulette / wmax;
                          }
-                       }
-                       // Tally into the table: wi and wo in B's frame. With folding, into the
-                       // canonical cell of the exit's orbit under the cylinder's symmetries (the
-                       // orbit's four cells share the tally at the end).
-                       const Frame fb = SurfaceFrame(psi);
-                       const Vec3 wib(ca, sa * std::sin(psi), sa * std::cos(psi));
-                       const Vec3 wob = fb.ToLocal(wo);
-                       const int ib = IncidentBin(g, wib), ob = OutgoingBin(g, wob);
-                       if (ib < 0 || ob < 0) return;
-                       const size_t c = fold ? Canonical(static_cast<size_t>(ib), static_cast<size_t>(ob))
-                                             : static_cast<size_t>(ib) * n_out + static_cast<size_t>(ob);
-                       if (!cell_selected[c]) return;
-                       rec_cell.push_back(static_cast<uint32_t>(c));
-                       const double xb = X * boost;
-                       for (size_t bnd = 0; bnd < K; ++bnd) rec_w.push_back(xb * w[bnd]);
-                     },
-                     job.forced_exits);
+                         // Tally into the table: wi and wo in B's frame (SurfaceFrame(psi)). With
+                         // folding, into the canonical cell of the exit's orbit under the
+                         // cylinder's symmetries (the orbit's four cells share the tally at the end).
+                         const Vec3 wib(ca, sa * sp, sa * cp);
+                         const Vec3 wob(wo.z, sp * wo.x - cp * wo.y, cp * wo.x + sp * wo.y);
+                         AxisBins bi, bo;
+                         if (!bins.Incident(wib, &bi) || !bins.Outgoing(wob, &bo)) {
+                           const double psi = AngleOf(q.x, q.y);
+                           bi = bins.IncidentExact(Vec3(ca, sa * std::sin(psi), sa * std::cos(psi)));
+                           bo = bins.OutgoingExact(SurfaceFrame(psi).ToLocal(wo));
+                         }
+                         if (bi.t < 0 || bo.t < 0) return;
+                         const size_t c = CellOf(static_cast<size_t>(bi.t), static_cast<size_t>(bi.p),
+                                                 static_cast<size_t>(bo.t), static_cast<size_t>(bo.p));
+                         if (!cell_selected[c]) return;
+                         rec_cell.push_back(static_cast<uint32_t>(c));
+                         const double xb = X * boost;
+                         const size_t at = rec_w.size();
+                         rec_w.resize(at + K);
+                         for (size_t bnd = 0; bnd < K; ++bnd) rec_w[at + bnd] = xb * w[bnd];
+                       },
+                       job.forced_exits);
       }
       // This photon's tallies, merged per cell (so the sums of squares are per photon), added to
-      // the shared table in fixed point: integer sums are associative, so the result does not
-      // depend on the order in which workers add.
+      // the table in fixed point: integer sums are associative, so the result does not depend on
+      // the order in which workers add.
       order_buf.resize(rec_cell.size());
       for (size_t i = 0; i < order_buf.size(); ++i) order_buf[i] = static_cast<uint32_t>(i);
       std::sort(order_buf.begin(), order_buf.end(),
                 [&](uint32_t x, uint32_t y) { return rec_cell[x] < rec_cell[y]; });
       for (size_t i = 0; i < order_buf.size();) {
         const uint32_t c = rec_cell[order_buf[i]];
-        std::fill(acc.begin(), acc.end(), 0.0);
-        std::atomic_ref<uint64_t>(tallies[c]).fetch_add(1, std::memory_order_relaxed);
-        for (; i < order_buf.size() && rec_cell[order_buf[i]] == c; ++i) {
-          const double* w = &rec_w[static_cast<size_t>(order_buf[i]) * K];
-          for (size_t bnd = 0; bnd < K; ++bnd) acc[bnd] += w[bnd];
+        const double* sum = &rec_w[static_cast<size_t>(order_buf[i]) * K];  // one record: its weights
+        if (++i < order_buf.size() && rec_cell[order_buf[i]] == c) {
+          std::copy(sum, sum + K, acc.begin());
+          for (; i < order_buf.size() && rec_cell[order_buf[i]] == c; ++i) {
+            const double* w = &rec_w[static_cast<size_t>(order_buf[i]) * K];
+            for (size_t bnd = 0; bnd < K; ++bnd) acc[bnd] += w[bnd];
+          }
+          sum = acc.data();
         }
+        if (atomic_adds) std::atomic_ref<uint64_t>(tn[c]).fetch_add(1, std::memory_order_relaxed);
+        else tn[c]++;
+        if (dirty) dirty[c / WorkerTable::kBlock] = 1;
         for (size_t bnd = 0; bnd < K; ++bnd) {
-          if (acc[bnd] == 0) continue;
+          const double v = sum[bnd];
+          if (v == 0) continue;
           const size_t idx = static_cast<size_t>(c) * K + bnd;
           // Weights are >= 0: x + 0.5 truncated is round-half-up (inline; llround is a libm call).
-          std::atomic_ref<long long>(S1[idx]).fetch_add(static_cast<long long>(acc[bnd] * kQ1 + 0.5),
-                                                        std::memory_order_relaxed);
-          std::atomic_ref<long long>(S2[idx]).fetch_add(static_cast<long long>(acc[bnd] * acc[bnd] * kQ2 + 0.5),
-                                                        std::memory_order_relaxed);
+          add(t1, idx, static_cast<long long>(v * kQ1 + 0.5));
+          add(t2, idx, static_cast<long long>(v * v * kQ2 + 0.5));
         }
       }
+      // Rows of the cross-section this photon reached (the others add zeros).
       for (size_t ao = 0; ao < n_cross; ++ao) {
+        if (!cross_used[ao]) continue;
+        cross_used[ao] = 0;
         double* q = &out.cross[(ai * n_cross + ao) * K * 2];
+        double* v = &pcross[ao * K];
         for (size_t bnd = 0; bnd < K; ++bnd) {
-          const double v = pcross[ao * K + bnd];
-          q[2 * bnd] += v;
-          q[2 * bnd + 1] += v * v;
+          q[2 * bnd] += v[bnd];
+          q[2 * bnd + 1] += v[bnd] * v[bnd];
+          v[bnd] = 0;
         }
       }
       // Fractions of this photon's power.
@@ -289,6 +484,25 @@ StatusOr<VolumeRun> RunBeam(const ThreadJob& job, const ThreadModel& model,
       }
     }
     return out;
+  };
+  // After a round: the private tables into the shared one (blocks they touched), zeroed.
+  auto add_worker_tables = [&]() {
+    for (WorkerTable& wt : worker_tables) {
+      for (size_t blk = 0; blk < wt.dirty.size(); ++blk) {
+        if (!wt.dirty[blk]) continue;
+        wt.dirty[blk] = 0;
+        const size_t c0 = blk * WorkerTable::kBlock, c1 = std::min(tallies.size(), c0 + WorkerTable::kBlock);
+        for (size_t c = c0; c < c1; ++c) {
+          tallies[c] += wt.n[c];
+          wt.n[c] = 0;
+        }
+        for (size_t i = c0 * K; i < c1 * K; ++i) {
+          S1[i] += wt.s1[i];
+          S2[i] += wt.s2[i];
+          wt.s1[i] = wt.s2[i] = 0;
+        }
+      }
+    }
   };
 
   VolumeRun run;
@@ -350,7 +564,8 @@ StatusOr<VolumeRun> RunBeam(const ThreadJob& job, const ThreadModel& model,
   };
 
   for (uint64_t round = first_round; round < rounds; ++round) {
-    RunRound(job.threads, S, round, work, merge);
+    RunRoundOnWorkers(job.threads, S, round, work, merge);
+    add_worker_tables();
     finish();
     const bool stop = AfterRound(job, clock, run.photons, budget, run.error, &run);
     if (on_round && *on_round && round + 1 < rounds) {

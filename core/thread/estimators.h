@@ -4,6 +4,7 @@
 // order. Results are therefore bit-identical for any worker count.
 #pragma once
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <functional>
@@ -41,23 +42,32 @@ struct RunClock {
 bool AfterRound(const ThreadJob& job, RunClock& clock, uint64_t done, uint64_t budget, double error,
                 VolumeRun* run);
 
+// Runs the round's tasks on min(threads, tasks) workers: work(task, round, worker) with worker in
+// [0, Workers(threads, tasks)), worker 0 being the calling thread (a worker may keep private
+// accumulators, e.g. the beam estimator's integer table); then merge(batch) in task order.
+inline int Workers(int threads, int tasks) { return std::max(1, std::min(threads, tasks)); }
 template <class Work, class Merge>
-void RunRound(int threads, int tasks, uint64_t round, Work& work, Merge& merge) {
-  using Batch = decltype(work(0, round));
+void RunRoundOnWorkers(int threads, int tasks, uint64_t round, Work& work, Merge& merge) {
+  using Batch = decltype(work(0, round, 0));
   std::vector<Batch> out(static_cast<size_t>(tasks));
   std::atomic<int> next{0};
-  auto worker = [&]() {
+  auto worker = [&](int id) {
     for (;;) {
       const int t = next.fetch_add(1);
       if (t >= tasks) break;
-      out[static_cast<size_t>(t)] = work(t, round);
+      out[static_cast<size_t>(t)] = work(t, round, id);
     }
   };
   std::vector<std::thread> pool;
-  for (int i = 1; i < threads && i < tasks; ++i) pool.emplace_back(worker);
-  worker();
+  for (int i = 1; i < Workers(threads, tasks); ++i) pool.emplace_back(worker, i);
+  worker(0);
   for (auto& th : pool) th.join();
   for (auto& b : out) merge(std::move(b));
+}
+template <class Work, class Merge>
+void RunRound(int threads, int tasks, uint64_t round, Work& work, Merge& merge) {
+  auto on_worker = [&work](int t, uint64_t r, int) { return work(t, r); };
+  RunRoundOnWorkers(threads, tasks, round, on_worker, merge);
 }
 
 // `selected`: per incident bin, the bins to fill. `cells`: per table cell (ib * n_out + ob), the
@@ -78,5 +88,46 @@ double IncidentSolidAngle(const BrdfGrid& g, size_t ti, size_t pi);
 // Bin of a direction (theta axis + phi axis); -1 if outside.
 int IncidentBin(const BrdfGrid& g, const Vec3& w);
 int OutgoingBin(const BrdfGrid& g, const Vec3& w);
+
+// The beam estimator's bins of its exit records without inverse trigonometry (its hot loop):
+// theta by comparing cos theta = w.z / |w| with the cosines of the theta edges, phi by the signs
+// of w's cross products with the two edge directions of a guessed bin (guess from a 1e-5
+// polynomial atan2), the cross-section bin of an inclination acos(z) by comparing z with the
+// cosines of its edges. Same bins as IncidentBin / OutgoingBin / floor(acos(z) / pi * n),
+// provably: the exact functions round to ~1e-15, so whenever every compared quantity is more than
+// kMargin = 1e-10 from its edge both sides agree; otherwise (~1e-4 of the records, mostly phi
+// guesses near an edge) the fast functions answer "unsure" and the caller uses the exact ones.
+// tests/thread/exit_bins_test.cpp checks this on random directions and on directions at edges.
+struct AxisBins {
+  int t = -1, p = -1;  // theta and phi bin; t = -1: outside the theta axis
+};
+class ExitBins {
+ public:
+  static constexpr double kMargin = 1e-10;
+  // `n_cross`: equal bins of the inclination acos(z) over [0, pi].
+  ExitBins(const BrdfGrid& g, size_t n_cross);
+  // false: unsure (call IncidentExact / OutgoingExact / CrossExact).
+  bool Incident(const Vec3& w, AxisBins* out) const { return Find(in_, w, out); }
+  bool Outgoing(const Vec3& w, AxisBins* out) const { return Find(out_, w, out); }
+  bool Cross(double z, size_t* bin) const;
+  AxisBins IncidentExact(const Vec3& w) const { return Exact(g_->theta_in, g_->phi_in, w); }
+  AxisBins OutgoingExact(const Vec3& w) const { return Exact(g_->theta_out, g_->phi_out, w); }
+  size_t CrossExact(double z) const;
+
+ private:
+  struct Pair {
+    std::vector<double> cos_theta;  // cosines of the theta edges (decreasing)
+    std::vector<double> ux, uy;     // phi edge directions, n + 1 (the last = the first's turn)
+    double phi0 = 0, inv_dphi = 0;  // guess: bin = floor((phi - phi0) * inv_dphi) mod n
+    bool fast_phi = false;          // every phi bin narrower than pi - 1e-6
+  };
+  static Pair Make(const BrdfAxis& theta, const BrdfAxis& phi);
+  static bool Find(const Pair& a, const Vec3& w, AxisBins* out);
+  static AxisBins Exact(const BrdfAxis& theta, const BrdfAxis& phi, const Vec3& w);
+  const BrdfGrid* g_;
+  Pair in_, out_;
+  std::vector<double> cross_cos_;  // cos(k pi / n), k = 1..n-1
+  size_t n_cross_;
+};
 
 }  // namespace weft::thread::internal
