@@ -10,7 +10,13 @@
 //               relative error of docs/thread.md with |f - f_ref| for se (WeightedRelDiff below);
 //               D_ref = the same sum with the reference's se (its noise, removed in quadrature);
 //   err_R, err_T: the same for the hemispherical reflectance and transmittance (thread: per
-//               inclination bin and band; fabric: per incident cell and band), p = 1.
+//               inclination bin and band; fabric: per incident cell and band), p = 1;
+//   noise_R, noise_T: what err_R, err_T are expected to be from the point's own reported standard
+//               errors (the same sum with se_f^2 for (f - f_ref)^2). err ~ noise means the point
+//               agrees with the reference within its noise; err >> noise at every budget would be
+//               a bias. Both are dominated by the few entries with the most relative noise (the
+//               thread's lowest inclination bin holds ~6 % of the photons at 30 degrees, 0.2 % at
+//               10), so one point's err scatters by a factor ~2 around its noise.
 // It fits error = C / sqrt(seconds) per (case, resolution, threads) and writes
 //   OUT/accuracy_vs_time.csv, OUT/fits.csv, OUT/predictions.csv, OUT/accuracy_vs_time.png.
 // Predictions: per thread resolution, a pilot (core/accuracy/pilot.h, 2 s, 2 threads) predicts
@@ -94,7 +100,8 @@ double LoadAverage() {
 // this is docs/thread.md's energy-weighted error with |f - r| in place of se (weights f p / sum f p,
 // to first order); the mean m keeps cells that only one of the two runs reached bounded.
 // With se_f, se_r given, the expected D^2 of two independent runs is the same sum with
-// se_f^2 + se_r^2 in place of (f - r)^2; RefNoise gives the se_r part, removed in quadrature.
+// se_f^2 + se_r^2 in place of (f - r)^2; NoiseTerm(se_r) gives the se_r part, removed in
+// quadrature, NoiseTerm(se_f) what is left for the point's own noise.
 double WeightedRelDiff(const std::vector<double>& f, const std::vector<double>& r, const std::vector<double>& p,
                        size_t per_weight) {
   double num = 0, den = 0;
@@ -106,13 +113,13 @@ double WeightedRelDiff(const std::vector<double>& f, const std::vector<double>& 
   }
   return den > 0 ? std::sqrt(num / den) : 0.0;
 }
-double RefNoise(const std::vector<double>& f, const std::vector<double>& r, const std::vector<double>& se_r,
-                const std::vector<double>& p, size_t per_weight) {
+double NoiseTerm(const std::vector<double>& f, const std::vector<double>& r, const std::vector<double>& se,
+                 const std::vector<double>& p, size_t per_weight) {
   double num = 0, den = 0;
   for (size_t i = 0; i < r.size(); ++i) {
     const double m = 0.5 * (f[i] + r[i]);
     if (!(m > 0)) continue;
-    num += p[i / per_weight] * Sqr(se_r[i]) / m;
+    num += p[i / per_weight] * Sqr(se[i]) / m;
     den += p[i / per_weight] * m;
   }
   return den > 0 ? std::sqrt(num / den) : 0.0;
@@ -136,18 +143,21 @@ struct Row {
   int threads = 1;
   uint64_t budget = 0;  // photons (thread) or rays per incident cell (fabric)
   double seconds = 0, cpu_seconds = 0, self_error = 0, err_table = 0, err_R = 0, err_T = 0, ref_noise = 0;
+  double noise_R = 0, noise_T = 0;  // err_R, err_T expected from the point's own standard errors
 };
 
 struct Errors {
-  double table, R, T, ref_noise;
+  double table, R, T, ref_noise, noise_R, noise_T;
 };
 Errors Compare(const Quantities& q, const Quantities& ref) {
   Errors e;
-  e.ref_noise = RefNoise(q.table, ref.table, ref.table_se, ref.weight, ref.bands);
+  e.ref_noise = NoiseTerm(q.table, ref.table, ref.table_se, ref.weight, ref.bands);
   e.table = NoiseRemoved(WeightedRelDiff(q.table, ref.table, ref.weight, ref.bands), e.ref_noise);
   const std::vector<double> ones(ref.R.size(), 1.0);
-  e.R = NoiseRemoved(WeightedRelDiff(q.R, ref.R, ones, 1), RefNoise(q.R, ref.R, ref.R_se, ones, 1));
-  e.T = NoiseRemoved(WeightedRelDiff(q.T, ref.T, ones, 1), RefNoise(q.T, ref.T, ref.T_se, ones, 1));
+  e.R = NoiseRemoved(WeightedRelDiff(q.R, ref.R, ones, 1), NoiseTerm(q.R, ref.R, ref.R_se, ones, 1));
+  e.T = NoiseRemoved(WeightedRelDiff(q.T, ref.T, ones, 1), NoiseTerm(q.T, ref.T, ref.T_se, ones, 1));
+  e.noise_R = NoiseTerm(q.R, ref.R, q.R_se, ones, 1);
+  e.noise_T = NoiseTerm(q.T, ref.T, q.T_se, ones, 1);
   return e;
 }
 
@@ -288,12 +298,13 @@ FabricTimed RunFabric(const FabricSetup& s, const BrdfGrid& grid, uint64_t rays,
 
 void WriteRows(const std::vector<Row>& rows, const std::string& path) {
   std::ofstream f(path);
-  f << "case,resolution_deg,threads,budget,seconds,cpu_seconds,self_error,err_table,err_R,err_T,ref_noise\n";
+  f << "case,resolution_deg,threads,budget,seconds,cpu_seconds,self_error,err_table,err_R,err_T,ref_noise,noise_R,"
+       "noise_T\n";
   for (const Row& r : rows) {
     char line[512];
-    std::snprintf(line, sizeof line, "%s,%g,%d,%llu,%.4f,%.4f,%.6f,%.6f,%.6f,%.6f,%.6f\n", r.kase.c_str(), r.res,
-                  r.threads, static_cast<unsigned long long>(r.budget), r.seconds, r.cpu_seconds, r.self_error,
-                  r.err_table, r.err_R, r.err_T, r.ref_noise);
+    std::snprintf(line, sizeof line, "%s,%g,%d,%llu,%.4f,%.4f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f\n", r.kase.c_str(),
+                  r.res, r.threads, static_cast<unsigned long long>(r.budget), r.seconds, r.cpu_seconds, r.self_error,
+                  r.err_table, r.err_R, r.err_T, r.ref_noise, r.noise_R, r.noise_T);
     f << line;
   }
 }
@@ -383,7 +394,7 @@ void WritePlot(const std::vector<Row>& rows, const std::vector<FitRow>& fits, co
   if (Status s = plot::WriteFigurePng(fig, path); !s.ok()) std::cerr << "plot: " << s.ToString() << "\n";
 }
 
-// Rows of an earlier run's CSV (--refit).
+// Rows of an earlier run's CSV (--refit); a CSV without the noise_R, noise_T columns reads them as 0.
 std::vector<Row> ReadRows(const std::string& path) {
   std::ifstream in(path);
   if (!in) Die(path + ": cannot read");
@@ -392,7 +403,7 @@ std::vector<Row> ReadRows(const std::string& path) {
   std::getline(in, line);  // header
   while (std::getline(in, line)) {
     std::stringstream ls(line);
-    std::string f[11];
+    std::string f[13];
     for (auto& x : f) std::getline(ls, x, ',');
     Row r;
     r.kase = f[0];
@@ -406,6 +417,8 @@ std::vector<Row> ReadRows(const std::string& path) {
     r.err_R = std::atof(f[8].c_str());
     r.err_T = std::atof(f[9].c_str());
     r.ref_noise = std::atof(f[10].c_str());
+    r.noise_R = std::atof(f[11].c_str());
+    r.noise_T = std::atof(f[12].c_str());
     rows.push_back(r);
   }
   return rows;
@@ -486,9 +499,13 @@ int Main(int argc, char** argv) {
           for (int th : o.threads) {
             const Timed t = RunThread(job, n, 1, th);
             const Errors e = Compare(ThreadQuantities(t.r), qref);
-            rows.push_back({"thread", res, th, n, t.wall, t.cpu, t.r.volume_error, e.table, e.R, e.T, e.ref_noise});
-            std::fprintf(stderr, "  %llu photons, %d thr: %.2f s (cpu %.2f), self %.4f, vs ref %.4f, R %.4f, T %.4f\n",
-                         static_cast<unsigned long long>(n), th, t.wall, t.cpu, t.r.volume_error, e.table, e.R, e.T);
+            rows.push_back({"thread", res, th, n, t.wall, t.cpu, t.r.volume_error, e.table, e.R, e.T, e.ref_noise,
+                            e.noise_R, e.noise_T});
+            std::fprintf(stderr,
+                         "  %llu photons, %d thr: %.2f s (cpu %.2f), self %.4f, vs ref %.4f, R %.4f (noise %.4f), "
+                         "T %.4f (noise %.4f)\n",
+                         static_cast<unsigned long long>(n), th, t.wall, t.cpu, t.r.volume_error, e.table, e.R,
+                         e.noise_R, e.T, e.noise_T);
           }
         }
       }
@@ -541,9 +558,13 @@ int Main(int argc, char** argv) {
           const FabricTimed t = RunFabric(fs, grid, n, fs.seed, th);
           const Quantities q = FabricQuantities(t.r);
           const Errors e = Compare(q, qref);
-          rows.push_back({"fabric", res, th, n, t.wall, t.cpu, q.self_error, e.table, e.R, e.T, e.ref_noise});
-          std::fprintf(stderr, "  %llu rays/cell, %d thr: %.2f s (cpu %.2f), self %.4f, vs ref %.4f, R %.4f, T %.4f\n",
-                       static_cast<unsigned long long>(n), th, t.wall, t.cpu, q.self_error, e.table, e.R, e.T);
+          rows.push_back({"fabric", res, th, n, t.wall, t.cpu, q.self_error, e.table, e.R, e.T, e.ref_noise, e.noise_R,
+                          e.noise_T});
+          std::fprintf(stderr,
+                       "  %llu rays/cell, %d thr: %.2f s (cpu %.2f), self %.4f, vs ref %.4f, R %.4f (noise %.4f), "
+                       "T %.4f (noise %.4f)\n",
+                       static_cast<unsigned long long>(n), th, t.wall, t.cpu, q.self_error, e.table, e.R, e.noise_R,
+                       e.T, e.noise_T);
         }
       }
       WriteRows(rows, o.out + "/accuracy_vs_time.csv");
