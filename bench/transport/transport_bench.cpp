@@ -136,6 +136,48 @@ void BM_McmlPeer(benchmark::State& state) {
 }
 BENCHMARK(BM_McmlPeer)->Unit(benchmark::kMillisecond)->MinTime(1.0);
 
+// Ours against the peer in the same run: batches of 20000 photons of each, alternated, each
+// timed by the thread's CPU clock. On a shared machine the load then falls on both alike, so
+// `ratio` (our events per CPU second over the peer's) is the number to read; the per-benchmark
+// rates above drift with the load between benchmarks.
+double ThreadCpuSeconds() {
+  timespec t;
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
+  return static_cast<double>(t.tv_sec) + 1e-9 * static_cast<double>(t.tv_nsec);
+}
+
+void BM_TracerVsPeer(benchmark::State& state) {
+  const SlabSpec spec =
+      VanDeHulst(state.range(0) ? TransportMode::kAnalog : TransportMode::kWeighted);
+  constexpr uint64_t kPhotons = 20000;
+  uint64_t batch = 0, ours_events = 0, peer_events = 0;
+  double ours_s = 0, peer_s = 0;
+  for (auto _ : state) {
+    SlabTally tally;
+    Rng rng(7, 0, batch);
+    const double t0 = ThreadCpuSeconds();
+    RunSlabBatch(spec, kPhotons, rng, &tally);
+    const double t1 = ThreadCpuSeconds();
+    McmlTally peer;
+    Rng peer_rng(7, 1, batch++);
+    McmlPhotons(kPhotons, peer_rng, &peer);
+    const double t2 = ThreadCpuSeconds();
+    ours_s += t1 - t0;
+    peer_s += t2 - t1;
+    ours_events += tally.counters.events;
+    peer_events += peer.events;
+    benchmark::DoNotOptimize(tally.r_diffuse.sum);
+    benchmark::DoNotOptimize(peer.rd);
+  }
+  const double ours = static_cast<double>(ours_events) / ours_s;
+  const double peer = static_cast<double>(peer_events) / peer_s;
+  state.counters["ours_per_cpu_s"] = ours;
+  state.counters["peer_per_cpu_s"] = peer;
+  state.counters["ratio"] = ours / peer;
+  state.SetLabel(state.range(0) ? "analog" : "weighted");
+}
+BENCHMARK(BM_TracerVsPeer)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->MinTime(2.0);
+
 // The deterministic runner with 1 and 2 worker threads: wall-clock events per second.
 void BM_Runner(benchmark::State& state) {
   SlabSpec spec = VanDeHulst(TransportMode::kWeighted);
