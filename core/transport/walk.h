@@ -1,7 +1,9 @@
-// The photon walk: the one transport loop of the project. `weft slab` (Tracer, tracer.h) and the
-// thread engine (thread::ThreadTracer, core/thread/tracer.h) both run Walk<G, Path>; what differs
-// is the geometry G (the boundary: slab.h, cylinder.h, core/thread/cylinder.h) and the Path, the
-// per-photon weight bookkeeping (one band, analog or weighted; or K bands with spectral MIS).
+// The photon walk: the one transport step of the project, WalkStep<G, Path>. The thread engine
+// (thread::ThreadTracer, core/thread/tracer.h) and Tracer (tracer.h) run it through Walk (one
+// photon until it ends); `weft slab` (slab_experiment.cpp) through WalkPair (walk_pair.h: two
+// photons' steps interleaved). What differs is the geometry G (the boundary: slab.h, cylinder.h,
+// core/thread/cylinder.h) and the Path, the per-photon weight bookkeeping (one band, analog or
+// weighted; or K bands with spectral MIS).
 //
 // One iteration (a "step"):
 //  1. free path s = path.FreePath(rng) (Exp(1) / sigma_t from the ziggurat, exponential.h; +inf
