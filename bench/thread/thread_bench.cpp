@@ -58,7 +58,7 @@ void BM_CottonThread(benchmark::State& state) {
     else Report(state, *r);
   }
 }
-BENCHMARK(BM_CottonThread)->Args({1, 0})->Args({2, 0})->Args({1, 2})->Args({2, 2})->Args({2, 8})->Iterations(1)->Unit(benchmark::kSecond)->UseRealTime();
+BENCHMARK(BM_CottonThread)->Args({1, 0})->Args({2, 0})->Args({1, 2})->Args({2, 2})->Args({1, 8})->Args({2, 8})->Iterations(1)->Unit(benchmark::kSecond)->UseRealTime();
 
 void BM_Estimator(benchmark::State& state) {
   ThreadJob job = CottonJob({550});
