@@ -129,8 +129,9 @@ class SingleBandPath {
                  const TransportOptions& opt)
       : ph_(ph), sink_(sink), c_(counters), phase_(phase), exp_tables_(exp_tables), azimuth_(azimuth),
         sigma_t_(sigma_t),
-        inv_sigma_t_(inv_sigma_t), albedo_(albedo), survive_p_(survive_p), analog_(analog),
-        opt_(opt) {}
+        inv_sigma_t_(inv_sigma_t), albedo_(albedo), survive_p_(survive_p),
+        roulette_threshold_(opt.roulette_threshold), roulette_boost_(opt.roulette_boost),
+        max_scatterings_(opt.max_scatterings), analog_(analog) {}
 
   // Starts a new history of *ph (its state already set).
   void Begin() {
@@ -145,34 +146,36 @@ class SingleBandPath {
   // address and its state kept in memory.
   template <class G>
   [[gnu::always_inline]] bool Collide(const G&, const Vec3&, Vec3* d, Rng& rng) {
-    ++c_->events;
     if (analog_) {
       if (rng.Uniform() >= albedo_) {
         sink_.OnAbsorb(*ph_, ph_->w);
         fate = Fate::kAbsorbed;
+        ++c_->events;
         return false;
       }
     } else {
       const double absorbed = ph_->w * (1.0 - albedo_);
       if (absorbed > 0) sink_.OnAbsorb(*ph_, absorbed);
       ph_->w -= absorbed;
-      if (ph_->w < opt_.roulette_threshold) {
+      if (ph_->w < roulette_threshold_) {
         if (rng.Uniform() < survive_p_) {
-          sink_.OnRoulette(*ph_, ph_->w * (opt_.roulette_boost - 1.0));
-          ph_->w *= opt_.roulette_boost;
+          sink_.OnRoulette(*ph_, ph_->w * (roulette_boost_ - 1.0));
+          ph_->w *= roulette_boost_;
           ++c_->roulette_survivals;
         } else {
           sink_.OnRoulette(*ph_, -ph_->w);
           ++c_->roulette_kills;
           fate = Fate::kRouletteKilled;
+          ++c_->events;
           return false;
         }
       }
     }
-    if (ph_->n_scatter >= opt_.max_scatterings) {
+    if (ph_->n_scatter >= max_scatterings_) {
       ++c_->scatter_cap_stops;
       sink_.OnDiscard(*ph_, Fate::kScatterCap);
       fate = Fate::kScatterCap;
+      ++c_->events;
       return false;
     }
     // One 64-bit draw for both angles: the top 32 bits are the phase sampler's u (in [0, 1), a
@@ -200,9 +203,12 @@ class SingleBandPath {
     fate = why;
   }
 
-  // The history ended: adds its scatterings and final order to the counters.
+  // The history ended: adds its scatterings (each one an event; the collisions that ended a
+  // history were counted where they happened) and final order to the counters.
   void Flush() const {
-    c_->scatterings += static_cast<uint64_t>(ph_->n_scatter - n_scatter0_);
+    const auto scatterings = static_cast<uint64_t>(ph_->n_scatter - n_scatter0_);
+    c_->scatterings += scatterings;
+    c_->events += scatterings;
     c_->CountEnd(ph_->n_scatter);
   }
 
@@ -212,12 +218,13 @@ class SingleBandPath {
   Photon* ph_;
   Sink& sink_;
   TransportCounters* const c_;
-  const PhaseSampler& phase_;
+  const PhaseSampler phase_;  // a copy: one load less per use than through a reference
   const ziggurat_internal::Tables& exp_tables_;
   const direction_internal::AzimuthTable& azimuth_;
   const double sigma_t_, inv_sigma_t_, albedo_, survive_p_;
+  const double roulette_threshold_, roulette_boost_;
+  const int max_scatterings_;
   const bool analog_;
-  const TransportOptions& opt_;
   int n_scatter0_ = ph_->n_scatter;
 };
 

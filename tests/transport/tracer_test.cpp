@@ -121,7 +121,9 @@ TEST(SlabTracer, EnergyIsConservedByBookkeeping) {
         // Kills are certain in the thick slabs (~12000 of 20000 photons); in d = 0.3 a photon
         // needs ~41 collisions to fall below 0.05, which happens ~0.3 times per 20000 photons
         // (35 kills in 2e6 photons), so no kill is required there.
-        if (d > 1) EXPECT_GT(r->tally.counters.roulette_kills, 0u);
+        if (d > 1) {
+          EXPECT_GT(r->tally.counters.roulette_kills, 0u);
+        }
       }
     }
   }
