@@ -21,6 +21,8 @@
 #include <gtest/gtest.h>
 
 #include "tests/support/process_helpers.h"
+#include "tests/support/thread_json.h"
+#include "tests/support/weftd_launcher.h"
 
 #include "proto/convert/thread_convert.h"
 #include "server/cache/sha256.h"
@@ -36,51 +38,27 @@ class TempDir : public weft::testing::TempDir {
 
 using weft::testing::PollUntil;
 
+// weftd (tests/support/weftd_launcher.h) started on 127.0.0.1:0 at construction, with a channel and
+// a stub to it. A restart is a new Weftd on the same data directory (a new port).
 class Weftd {
  public:
-  // Starts weftd on 127.0.0.1:0 with data dir `data_dir` and extra flags; waits for its port file.
-  Weftd(const std::string& data_dir, std::vector<std::string> extra = {}) : data_dir_(data_dir) {
-    port_file_ = data_dir + ".port";
-    std::filesystem::remove(port_file_);
-    std::vector<std::string> args = {WEFTD_PATH, "--listen", "127.0.0.1:0", "--data-dir", data_dir,
-                                     "--port-file", port_file_, "--log-level", "warn"};
-    args.insert(args.end(), extra.begin(), extra.end());
-    pid_ = fork();
-    if (pid_ == 0) {
-      std::vector<char*> argv;
-      for (auto& a : args) argv.push_back(a.data());
-      argv.push_back(nullptr);
-      execv(argv[0], argv.data());
-      _exit(127);
-    }
-    const bool up = PollUntil([&] { return std::filesystem::exists(port_file_); }, std::chrono::seconds(30));
+  // Starts weftd with data dir `data_dir` and extra flags; waits for its port file.
+  Weftd(const std::string& data_dir, std::vector<std::string> extra = {})
+      : process_(data_dir, std::move(extra), weft::testing::RestartPort::kNew) {
+    const bool up = process_.Start();
     EXPECT_TRUE(up) << "weftd did not write its port file";
-    std::ifstream(port_file_) >> port_;
-    address_ = "127.0.0.1:" + std::to_string(port_);
-    channel_ = grpc::CreateChannel(address_, grpc::InsecureChannelCredentials());
+    channel_ = grpc::CreateChannel(address(), grpc::InsecureChannelCredentials());
     stub_ = weft::v1::Weft::NewStub(channel_);
   }
-  ~Weftd() {
-    if (pid_ > 0) Kill(SIGKILL);
-  }
   // Sends `sig` and waits for the process to exit; returns its wait status.
-  int Kill(int sig) {
-    if (pid_ <= 0) return 0;
-    ::kill(pid_, sig);
-    int status = 0;
-    waitpid(pid_, &status, 0);
-    pid_ = -1;
-    return status;
-  }
-  pid_t pid() const { return pid_; }
+  int Kill(int sig) { return process_.Stop(sig); }
+  pid_t pid() const { return process_.pid(); }
   weft::v1::Weft::Stub& stub() { return *stub_; }
   std::shared_ptr<grpc::Channel> channel() { return channel_; }
-  const std::string& address() const { return address_; }
+  std::string address() const { return process_.address(); }
 
  private:
-  std::string data_dir_, port_file_, address_;
-  int port_ = 0;
-  pid_t pid_ = -1;
+  weft::testing::WeftdLauncher process_;  // killed (SIGKILL) at destruction if still running
   std::shared_ptr<grpc::Channel> channel_;
   std::unique_ptr<weft::v1::Weft::Stub> stub_;
 };
@@ -91,27 +69,9 @@ inline std::unique_ptr<grpc::ClientContext> Ctx(int seconds = 30) {
   return c;
 }
 
-// A small thread job: 3 bands, 30-degree grid, `photons` photons, `seed`.
+// A small thread job (tests/support/thread_json.h): `photons` photons, `seed`.
 inline weft::v1::JobSpec SmallSpec(uint64_t photons, uint64_t seed) {
-  const std::string json = R"({
-    "thread": {
-      "radius_um": 60,
-      "medium": {
-        "host_index": 1.557,
-        "host_absorption_per_um": {"wavelengths_nm": [450, 650], "values": [0.02, 0.001]},
-        "particles": [{"name": "wax", "n": {"values": [1.45]}, "radius_um": 0.5, "volume_fraction": 0.03}]
-      },
-      "surface": {"roughness": 0.3}
-    },
-    "spectral_grid": {"wavelengths_nm": [450, 550, 650]},
-    "output_grid": {"resolution_deg": 30}
-  })";
-  auto spec = convert::ParseJobSpecJson(json);
-  EXPECT_TRUE(spec.ok()) << spec.status().ToString();
-  weft::v1::JobSpec s = spec.ok() ? *spec : weft::v1::JobSpec();
-  s.mutable_accuracy()->set_photons(photons);
-  s.set_seed(seed);
-  return s;
+  return weft::testing::SmallThreadJobSpec(photons, seed);
 }
 
 inline weft::v1::Job Submit(weft::v1::Weft::Stub& stub, const weft::v1::JobSpec& spec,

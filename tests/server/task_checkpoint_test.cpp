@@ -6,33 +6,18 @@
 
 #include <vector>
 
-#include "proto/convert/thread_convert.h"
 #include "server/runner/job_runner.h"
+#include "tests/support/thread_json.h"
 
 namespace weft::server {
 namespace {
 
 // Three bands, one task (16 strata x 2048 photons per round).
 std::shared_ptr<const PreparedJob> Prepare(uint64_t photons, uint64_t seed) {
-  auto spec = convert::ParseJobSpecJson(R"({
-    "thread": {
-      "radius_um": 60,
-      "medium": {
-        "host_index": 1.557,
-        "host_absorption_per_um": {"wavelengths_nm": [450, 650], "values": [0.02, 0.001]},
-        "particles": [{"name": "wax", "n": {"values": [1.45]}, "radius_um": 0.5, "volume_fraction": 0.03}]
-      },
-      "surface": {"roughness": 0.3}
-    },
-    "spectral_grid": {"wavelengths_nm": [450, 550, 650]},
-    "output_grid": {"resolution_deg": 30}
-  })");
-  EXPECT_TRUE(spec.ok()) << spec.status().ToString();
-  spec->mutable_accuracy()->set_photons(photons);
-  spec->set_seed(seed);
+  const weft::v1::JobSpec spec = weft::testing::SmallThreadJobSpec(photons, seed);  // tests/support/thread_json.h
   RunnerOptions o;
   o.photons_per_task = 1 << 20;  // one task
-  auto p = MakeThreadJobRunner(o)->Prepare(*spec);
+  auto p = MakeThreadJobRunner(o)->Prepare(spec);
   EXPECT_TRUE(p.ok()) << p.status().ToString();
   return p.ok() ? *p : nullptr;
 }

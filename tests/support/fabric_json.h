@@ -1,11 +1,14 @@
 // A small fabric job as JSON for the service tests (tests/e2e fabric tests, tests/cli): plain weave,
-// one 3-band thread "t" for the warp, 30-degree grids. `weft_ref` names the weft's thread (a name
-// other than "t" makes a spec with an unknown thread reference); `seed` < 0 leaves it unset.
+// one 3-band thread "t" (tests/support/thread_json.h, radius 100 um) for the warp, 30-degree grids.
+// `weft_ref` names the weft's thread (a name other than "t" makes a spec with an unknown thread
+// reference); `seed` < 0 leaves it unset.
 #pragma once
 
 #include <cstdint>
 #include <sstream>
 #include <string>
+
+#include "tests/support/thread_json.h"
 
 namespace weft::testing {
 
@@ -20,15 +23,7 @@ inline std::string SmallFabricJobJson(uint64_t thread_photons, uint64_t rays_per
       "weft": {"radius_um": 100, "count_per_cm": 20, "thread_ref": ")"
     << weft_ref << R"("}
     },
-    "threads": {"t": {
-      "radius_um": 100,
-      "medium": {
-        "host_index": 1.557,
-        "host_absorption_per_um": {"wavelengths_nm": [450, 650], "values": [0.02, 0.001]},
-        "particles": [{"name": "wax", "n": {"values": [1.45]}, "radius_um": 0.5, "volume_fraction": 0.03}]
-      },
-      "surface": {"roughness": 0.3}
-    }},
+    "threads": {"t": )" << SmallThreadJson(100) << R"(},
     "spectral_grid": {"wavelengths_nm": [450, 550, 650]},
     "thread_grid": {"resolution_deg": 30},
     "output_grid": {"resolution_deg": 30},
