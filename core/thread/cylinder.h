@@ -28,7 +28,9 @@ inline double DistanceToWall(double px, double py, const Vec3& d, double radius)
 
 // Puts a point that should lie on the wall exactly at radius R (removes the drift of repeated hits).
 inline void ProjectToWall(double* px, double* py, double radius) {
-  const double r = std::hypot(*px, *py);
+  // sqrt of the sum of squares rather than hypot (a libm call): no overflow or underflow is
+  // possible at the radii of a thread.
+  const double r = std::sqrt(*px * *px + *py * *py);
   if (r > 0) {
     *px *= radius / r;
     *py *= radius / r;

@@ -73,16 +73,30 @@ StatusOr<SpectralPhaseTable> SpectralPhaseTable::Build(
     const double x = -1.0 + static_cast<double>(j) * 2.0 / static_cast<double>(kGuide);
     t.mu_guide_[j] = static_cast<uint32_t>(std::upper_bound(t.mus_.begin(), t.mus_.end(), x) - t.mus_.begin());
   }
-  t.cdf_guide_.resize(nb * (kGuide + 1));
+  t.cdf_guide_.resize(nb * (kCdfGuide + 1));
   for (size_t b = 0; b < nb; ++b) {
     const double* cdf = &t.cdf_[b * n];
-    for (size_t j = 0; j <= kGuide; ++j) {
-      const double u = static_cast<double>(j) / static_cast<double>(kGuide);
-      t.cdf_guide_[b * (kGuide + 1) + j] = static_cast<uint32_t>(std::upper_bound(cdf, cdf + n, u) - cdf);
+    for (size_t j = 0; j <= kCdfGuide; ++j) {
+      const double u = static_cast<double>(j) / static_cast<double>(kCdfGuide);
+      t.cdf_guide_[b * (kCdfGuide + 1) + j] = static_cast<uint32_t>(std::upper_bound(cdf, cdf + n, u) - cdf);
+    }
+  }
+  t.snodes_.resize(nb * n);
+  for (size_t b = 0; b < nb; ++b) {
+    for (size_t i = 0; i < n; ++i) {
+      SampleNode& sn = t.snodes_[b * n + i];
+      sn.cdf = t.cdf_[b * n + i];
+      sn.v = t.values_[i * nb + b];
+      sn.mu = t.mus_[i];
+      if (i + 1 < n) {
+        sn.cdf_next = t.cdf_[b * n + i + 1];
+        sn.dm = t.mus_[i + 1] - t.mus_[i];
+        sn.a = 0.5 * (t.values_[(i + 1) * nb + b] - sn.v) / sn.dm;
+      }
     }
   }
   t.mu_guide_[0] = 0;  // a valid lower bound for any argument (also below the guide's range)
-  for (size_t b = 0; b < nb; ++b) t.cdf_guide_[b * (kGuide + 1)] = 0;
+  for (size_t b = 0; b < nb; ++b) t.cdf_guide_[b * (kCdfGuide + 1)] = 0;
   return t;
 }
 
@@ -108,34 +122,83 @@ double SpectralPhaseTable::Eval(size_t b, double mu) const {
   return values_[i * bands_ + b] * (1 - t) + values_[(i + 1) * bands_ + b] * t;
 }
 
-void SpectralPhaseTable::EvalAll(double mu, double* out) const {
+SpectralPhaseTable::Rows SpectralPhaseTable::Locate(double mu) const {
   mu = Clamp(mu, -1.0, 1.0);
   const size_t i = Interval(mu);
   const double t = (mu - mus_[i]) / (mus_[i + 1] - mus_[i]);
-  const double* v0 = &values_[i * bands_];
-  const double* v1 = v0 + bands_;
-  for (size_t b = 0; b < bands_; ++b) out[b] = v0[b] * (1 - t) + v1[b] * t;
+  return {&values_[i * bands_], &values_[(i + 1) * bands_], t};
+}
+
+void SpectralPhaseTable::EvalAll(double mu, double* out) const {
+  const Rows r = Locate(mu);
+  const double t = r.t;
+  for (size_t b = 0; b < bands_; ++b) out[b] = r.v0[b] * (1 - t) + r.v1[b] * t;
 }
 
 double SpectralPhaseTable::Sample(size_t b, double u) const {
-  // Find the interval by bisection on this band's CDF (contiguous).
+  size_t lo;
+  return SampleAt(b, u, &lo);
+}
+
+double SpectralPhaseTable::SampleRows(size_t b, double u, Rows* rows) const {
+  size_t lo;
+  const double mu = SampleAt(b, u, &lo);
+  // mu lies in [mus_[lo], mus_[lo + 1]] up to the rounding of mus_[lo] + s: then the interval
+  // is Interval(mu)'s, or its neighbour when mu is a node, where both give the node's value
+  // exactly (weight 0 or 1). Otherwise search as Locate does. (The nodes' mu and dm are the
+  // sampling nodes' copies of mus_[lo], mus_[lo + 1] - mus_[lo]: the same bits.)
+  const SampleNode* sn = &snodes_[b * mus_.size() + lo];
+  if (mu >= sn[0].mu && mu <= sn[1].mu) {
+    *rows = {&values_[lo * bands_], &values_[(lo + 1) * bands_], (mu - sn[0].mu) / sn[0].dm};
+  } else {
+    *rows = Locate(mu);
+  }
+  return mu;
+}
+
+void SpectralPhaseTable::SampleRowsBatch(size_t b, const double* u, size_t count, double* mu,
+                                         Rows* rows) const {
   const size_t n = mus_.size();
-  const double* cdf = &cdf_[b * n];
-  // Guide bin j = floor(u kGuide) (exact: kGuide is a power of 2); the first CDF node > u lies in
+  const uint32_t* guide = &cdf_guide_[b * (kCdfGuide + 1)];
+  const SampleNode* nodes = &snodes_[b * n];
+  auto bin = [](double x) {
+    return std::min(kCdfGuide - 1, static_cast<size_t>(std::max(0.0, x) * static_cast<double>(kCdfGuide)));
+  };
+  for (size_t i = 0; i < count; ++i) __builtin_prefetch(&guide[bin(u[i])]);
+  for (size_t i = 0; i < count; ++i) {
+    const uint32_t g = guide[bin(u[i])];
+    const size_t lo = g == 0 ? 0 : std::min<size_t>(g - 1, n - 2);  // the node if the bin holds none
+    __builtin_prefetch(&nodes[lo]);
+    // Both rows (2 K doubles, contiguous), every cache line of them.
+    const char* row = reinterpret_cast<const char*>(&values_[lo * bands_]);
+    const size_t bytes = 2 * bands_ * sizeof(double);
+    for (size_t off = 0; off < bytes; off += 64) __builtin_prefetch(row + off);
+    __builtin_prefetch(row + bytes - 1);
+  }
+  for (size_t i = 0; i < count; ++i) mu[i] = SampleRows(b, u[i], &rows[i]);
+}
+
+double SpectralPhaseTable::SampleAt(size_t b, double u, size_t* lo_out) const {
+  const size_t n = mus_.size();
+  const SampleNode* nodes = &snodes_[b * n];
+  // Guide bin j = floor(u kCdfGuide) (exact: a power of 2); the first CDF node > u lies in
   // [guide[j], guide[j + 1]].
-  const uint32_t* guide = &cdf_guide_[b * (kGuide + 1)];
-  const size_t j = std::min(kGuide - 1, static_cast<size_t>(std::max(0.0, u) * static_cast<double>(kGuide)));
-  size_t lo = static_cast<size_t>(std::upper_bound(cdf + guide[j], cdf + guide[j + 1], u) - cdf);
+  const uint32_t* guide = &cdf_guide_[b * (kCdfGuide + 1)];
+  const size_t j =
+      std::min(kCdfGuide - 1, static_cast<size_t>(std::max(0.0, u) * static_cast<double>(kCdfGuide)));
+  size_t lo = static_cast<size_t>(
+      std::upper_bound(nodes + guide[j], nodes + guide[j + 1], u,
+                       [](double x, const SampleNode& sn) { return x < sn.cdf; }) -
+      nodes);
   lo = lo == 0 ? 0 : std::min(lo - 1, n - 2);
-  const size_t hi = lo + 1;
-  const double c0 = cdf[lo], c1 = cdf[hi];
-  const double v0 = values_[lo * bands_ + b], v1 = values_[hi * bands_ + b];
-  const double dm = mus_[hi] - mus_[lo];
+  *lo_out = lo;
+  const SampleNode& sn = nodes[lo];
+  const double c0 = sn.cdf, c1 = sn.cdf_next;
+  const double v0 = sn.v, dm = sn.dm, a = sn.a;
   // Within the interval the CDF is c0 + 2 pi (v0 s + (v1 - v0) s^2 / (2 dm)), s = mu - mu_lo.
   // Solve for s with the cancellation-free quadratic form.
   const double target = (u - c0) / kTwoPi;
-  if (!(c1 > c0)) return mus_[lo];
-  const double a = 0.5 * (v1 - v0) / dm;
+  if (!(c1 > c0)) return sn.mu;
   double s;
   if (std::abs(a) * dm < 1e-12 * std::max(v0, 1e-300)) {
     s = target / v0;
@@ -143,7 +206,7 @@ double SpectralPhaseTable::Sample(size_t b, double u) const {
     const double disc = std::max(0.0, v0 * v0 + 4 * a * target);
     s = 2 * target / (v0 + std::sqrt(disc));
   }
-  return Clamp(mus_[lo] + Clamp(s, 0.0, dm), -1.0, 1.0);
+  return Clamp(sn.mu + Clamp(s, 0.0, dm), -1.0, 1.0);
 }
 
 }  // namespace weft::thread

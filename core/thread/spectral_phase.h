@@ -38,6 +38,24 @@ class SpectralPhaseTable {
   void EvalAll(double mu, double* out) const;
   // mu distributed with density 2 pi Eval(b, .) from u in [0, 1).
   double Sample(size_t b, double u) const;
+
+  // The two table rows around mu and the interpolation weight: EvalAll(mu, out) writes
+  // out[b] = v0[b] * (1 - t) + v1[b] * t (the same bits), for loops that fuse the interpolation
+  // with other per-band work (tracer.h, band_math.h).
+  struct Rows {
+    const double* v0;
+    const double* v1;
+    double t;
+  };
+  Rows Locate(double mu) const;
+  // Sample(b, u), and in *rows Locate() of the result, found without a second search (the
+  // sampled interval is reused; identical rows and weight, or the same interpolated values).
+  double SampleRows(size_t b, double u, Rows* rows) const;
+  // SampleRows for count values of u at once: mu[i], rows[i] as SampleRows(b, u[i], &rows[i]),
+  // the same bits. The table reads of the count samples are issued ahead (prefetches of the
+  // guide entries, then of the nodes and rows), so their cache misses overlap instead of
+  // following one another (they were most of the sampling time in the cotton example).
+  void SampleRowsBatch(size_t b, const double* u, size_t count, double* mu, Rows* rows) const;
   double MeanCosine(size_t b) const { return g_[b]; }
   // max over bands of |g(table) - g(source)|.
   double MaxMeanCosineError() const { return g_error_; }
@@ -46,15 +64,28 @@ class SpectralPhaseTable {
   size_t Interval(double mu) const;  // i with mus_[i] <= mu <= mus_[i+1]
   // Guide tables (index acceleration only: the searches return what a search of the whole array
   // would). mu_guide_[j] = first node index i with mus_[i+1] > -1 + j * 2 / kGuide (the interval
-  // of mu = -1 + j * 2 / kGuide); cdf_guide_[b * (kGuide + 1) + j] likewise for band b's CDF at
-  // u = j / kGuide.
+  // of mu = -1 + j * 2 / kGuide); cdf_guide_[b * (kCdfGuide + 1) + j] likewise for band b's CDF at
+  // u = j / kCdfGuide. The CDF's guide is finer (4096 bins, 16 KB per band): most bins then
+  // hold no node, so a sample reads one guide entry and one node, with no search (its cache
+  // misses were most of Sample's time in the cotton example, whose tallies evict the tables).
   static constexpr size_t kGuide = 1024;
+  static constexpr size_t kCdfGuide = 4096;
   std::vector<uint32_t> mu_guide_, cdf_guide_;
   size_t bands_ = 0;
   bool identical_ = true;
   std::vector<double> mus_;
   std::vector<double> values_;  // [node * bands + band], normalised
   std::vector<double> cdf_;     // [band * nodes + node]: P(cos theta <= mus_[node]), contiguous per band
+  // What Sample reads at a node, contiguous per band ([band * nodes + node]: one node read per
+  // sample instead of the CDF, strided rows of values_ and mus_): the CDF at the node and the
+  // next, the density, the quadratic coefficient 0.5 (v1 - v0) / dm of the interval above the
+  // node, its width dm and the node's mu (the same expressions Sample used to evaluate, so the
+  // same bits).
+  struct SampleNode {
+    double cdf, cdf_next, v, a, dm, mu;
+  };
+  std::vector<SampleNode> snodes_;
+  double SampleAt(size_t b, double u, size_t* lo) const;
   std::vector<double> g_;
   double g_error_ = 0;
 };

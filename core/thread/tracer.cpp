@@ -39,6 +39,21 @@ StatusOr<ThreadTracer> ThreadTracer::Create(const ThreadModel& model, VolumeOrde
     phases.push_back(b.phase);
     t.same_sigma_t_ = t.same_sigma_t_ && b.sigma_t() == model.bands[0].sigma_t();
   }
+  const size_t K = t.sigma_t_.size();
+  t.sigma_t_min_ = K ? *std::min_element(t.sigma_t_.begin(), t.sigma_t_.end()) : 0.0;
+  t.ones_.assign(K, 1.0);
+  for (size_t k = 0; k < K; ++k) {
+    t.neg_sigma_t_.push_back(-t.sigma_t_[k]);
+    t.absorption_.push_back(1.0 - t.albedo_[k]);
+  }
+  t.seg_c_.assign(K * K, 0.0);
+  t.seg_f_.assign(K * K, 0.0);
+  for (size_t h = 0; h < K; ++h) {
+    for (size_t k = 0; k < K; ++k) {
+      t.seg_c_[h * K + k] = -(t.sigma_t_[k] - t.sigma_t_[h]);
+      t.seg_f_[h * K + k] = t.sigma_t_[h] > 0 ? t.sigma_t_[k] / t.sigma_t_[h] : 0.0;
+    }
+  }
   auto table = SpectralPhaseTable::Build(phases);
   if (!table.ok()) return table.status();
   t.phase_ = std::move(table).value();

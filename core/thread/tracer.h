@@ -41,6 +41,28 @@
 // tallied as before. Unbiased (every path class is estimated once), with M tallies per collision
 // instead of ~1 per photon. on_exit is then called many times per photon.
 //
+// Forced-exit roulette (forced_roulette = tau > 0; 0, the default, is off): most forced exits
+// start far from the wall and carry almost nothing (cotton example: ~80 % of the records below
+// 1e-3). Before the per-band exps, the exit point and on_exit, a record gets the bound
+//     B = max_k(a_k albedo_k r'_k) e^{-sigma_t,min t} (1 - F) / (M mean_k r'_k) >= max_b w_b
+// (the phase ratios r' are known by then, the exit segment only through sigma_t,min). If
+// B < tau it survives with probability B / tau and all its band weights are multiplied by
+// tau / B: unbiased for any B > 0 (E = (B / tau)(tau / B) = 1); B >= max w_b keeps the survivors'
+// largest weight <= tau. The beam estimator passes its tally roulette's threshold: a record then
+// goes through both roulettes with the same tau, and their composition is that roulette alone in
+// distribution (survival (B / tau)(w_max tau / B) / tau = w_max / tau, weight tau / w_max); only
+// the per-record work of the records it drops is saved. Dropped records are not counted in
+// counters.exits. Whatever uses the weights (R, T, A, the cross-section) then sees unbiased,
+// slightly noisier values. Tested: tests/thread/forced_roulette_test.cpp (exit tallies with and
+// without, bin by bin within Monte Carlo error).
+//
+// Per-band arithmetic: the loops over the K bands (segment ratios with an exp per band, absorption
+// tally, phase ratios, forced-exit weights) run in band_math.h's kernels, 4 bands per vector with
+// their own exp (<= 2 ulp of std::exp; the same bits on AVX2 and SSE2). The hero's phase samples
+// of a collision (its scattering and its forced exits) are drawn together
+// (SpectralPhaseTable::SampleRowsBatch) so that their table reads overlap, and each sample's
+// table rows are reused for the per-band densities (no second search).
+//
 // Thread safety: a ThreadTracer is immutable; Trace may run concurrently with per-call Rng,
 // scratch and counters.
 #pragma once
@@ -55,6 +77,7 @@
 #include "core/base/status.h"
 #include "core/base/vec3.h"
 #include "core/optics/fresnel.h"
+#include "core/thread/band_math.h"
 #include "core/thread/cylinder.h"
 #include "core/thread/spectral_phase.h"
 #include "core/thread/thread_model.h"
@@ -105,13 +128,14 @@ class ThreadTracer {
   // scratch must hold 6 K doubles.
   template <class OnExit>
   void Trace(double px, double py, Vec3 d, double w0, Rng& rng, double* scratch, double* absorbed,
-             TraceCounters* counters, OnExit&& on_exit, int forced_exits = 0) const {
+             TraceCounters* counters, OnExit&& on_exit, int forced_exits = 0,
+             double forced_roulette = 0) const {
     TraceIn(ThreadWall(radius_, n_host_), Vec3(px, py, 0.0), d, w0, rng, scratch, absorbed,
             counters,
             [&](const Vec3& p, const BoundaryHit&, const Vec3& wo, const double* w, int order) {
               on_exit(AngleOf(p.x, p.y), wo, w, order);
             },
-            forced_exits);
+            forced_exits, forced_roulette);
   }
 
   // The same walk in any geometry: a photon just refracted into the medium of `geom` at p (on
@@ -122,12 +146,16 @@ class ThreadTracer {
   template <TransportGeometry G, class OnExit>
   void TraceIn(const G& geom, Vec3 p, Vec3 d, double w0, Rng& rng, double* scratch,
                double* absorbed, TraceCounters* counters, OnExit&& on_exit,
-               int forced_exits = 0) const;
+               int forced_exits = 0, double forced_roulette = 0) const;
 
  private:
   double radius_ = 1, n_host_ = 1;
   VolumeOrder order_ = VolumeOrder::kMultiple;
   std::vector<double> sigma_t_, albedo_;
+  // For band_math's kernels: -sigma_t,k; 1 - albedo_k; ones; per hero h (rows of K):
+  // seg_c_[h K + k] = sigma_t,h - sigma_t,k and seg_f_[h K + k] = sigma_t,k / sigma_t,h.
+  std::vector<double> neg_sigma_t_, absorption_, ones_, seg_c_, seg_f_;
+  double sigma_t_min_ = 0;
   bool same_sigma_t_ = true;
   SpectralPhaseTable phase_;
   const ziggurat_internal::Tables* exp_tables_ = nullptr;
@@ -139,28 +167,32 @@ class ThreadTracer {
 // ---- implementation ----
 
 // The thread engine's path for the walk (core/transport/walk.h): K band weights with the spectral
-// MIS ratios, forced exits at collisions, single scattering. See the file comment.
+// MIS ratios, forced exits at collisions, single scattering. See the file comment. The per-band
+// loops run in band_math.h's kernels (4 bands per vector, their own exp).
 template <class OnExit>
 class ThreadTracer::Path {
  public:
+  static constexpr int kBatch = 16;  // phase samples drawn together (Collide)
+
   Path(const ThreadTracer& t, double w0, Rng& rng, double* scratch, double* absorbed,
-       TraceCounters* counters, OnExit& on_exit, int forced_exits)
+       TraceCounters* counters, OnExit& on_exit, int forced_exits, double forced_roulette)
       : t_(t),
         K_(t.bands()),
         r_(scratch),
         a_(scratch + K_),
-        ph_(scratch + 2 * K_),
         w_(scratch + 3 * K_),
         rf_(scratch + 4 * K_),
-        phf_(scratch + 5 * K_),
         absorbed_(absorbed),
         counters_(counters),
         on_exit_(on_exit),
         forced_exits_(forced_exits),
+        forced_roulette_(forced_roulette > 0 ? forced_roulette : 0.0),
         w0_(w0),
         hero_(K_ == 1 ? 0 : rng.UniformInt(static_cast<uint32_t>(K_))),
         st_h_(t.sigma_t_[hero_]),
         inv_st_h_(st_h_ > 0 ? 1.0 / st_h_ : 0.0),
+        seg_c_(&t.seg_c_[hero_ * K_]),
+        seg_f_(&t.seg_f_[hero_ * K_]),
         no_collisions_(!(st_h_ > 0)) {
     for (size_t k = 0; k < K_; ++k) {
       r_[k] = 1.0;
@@ -177,54 +209,77 @@ class ThreadTracer::Path {
   template <class G>
   bool Collide(const G& geom, const Vec3& q, Vec3* d, Rng& rng) {
     const size_t K = K_;
-    // Hero-sampled collision: segment ratios and the sigma_t ratio of the collision density.
-    if (!t_.same_sigma_t_) {
-      for (size_t k = 0; k < K; ++k) {
-        r_[k] *= std::exp(-(t_.sigma_t_[k] - st_h_) * s_) * (t_.sigma_t_[k] / st_h_);
-      }
-    }
-    {  // absorption tally: weight times (1 - albedo) at this collision
-      const double inv_m = 1.0 / MeanR();
-      for (size_t k = 0; k < K; ++k) absorbed_[k] += a_[k] * (1.0 - t_.albedo_[k]) * r_[k] * inv_m;
-    }
+    const double* ones = t_.ones_.data();
+    // Hero-sampled collision: segment ratios e^{-(sigma_t,k - sigma_t,h) s} and the sigma_t ratio
+    // of the collision density.
+    const double sum_r = t_.same_sigma_t_ ? SumR() : MulExpSum(r_, seg_c_, s_, seg_f_, K);
+    // Absorption tally: weight times (1 - albedo) at this collision.
+    AddProducts(absorbed_, a_, t_.absorption_.data(), r_, 1.0 / (sum_r / static_cast<double>(K)), K);
     counters_->collisions++;
     if (order_ >= 1) counters_->collisions_after_first++;
-    // Scatter: hero's phase function; MIS ratio of every band's density at that angle.
-    const double mu = t_.phase_.Sample(hero_, rng.Uniform());
-    const CosSin phi = SampleAzimuth(rng);
-    if (!t_.phase_.identical()) {
-      t_.phase_.EvalAll(mu, ph_);
-      const double inv = 1.0 / ph_[hero_];
-      for (size_t k = 0; k < K; ++k) r_[k] *= ph_[k] * inv;
+    // Scatter: hero's phase function; MIS ratio of every band's density at that angle, and the
+    // albedo applied to a (the forced exits below use a_b albedo_b, see the file comment). The
+    // directions of the first forced exits are drawn here too (the same order of random numbers
+    // as one after the other), so that the phase table's reads of all of them overlap.
+    double u[kBatch], mu[kBatch];
+    CosSin phi[kBatch];
+    SpectralPhaseTable::Rows rows[kBatch];
+    const int first = std::min(forced_exits_, kBatch - 1);
+    for (int i = 0; i <= first; ++i) {
+      u[i] = rng.Uniform();
+      phi[i] = SampleAzimuth(rng);
     }
-    // Forced exits from this collision (before the albedo is applied to a, see the file comment).
-    for (int m = 0; m < forced_exits_; ++m) ForcedExit(geom, q, *d, rng);
+    t_.phase_.SampleRowsBatch(hero_, u, static_cast<size_t>(first + 1), mu, rows);
+    SumMax sm;
+    if (!t_.phase_.identical()) {
+      const double ph_h = rows[0].v0[hero_] * (1 - rows[0].t) + rows[0].v1[hero_] * rows[0].t;
+      sm = CollisionUpdate(r_, a_, t_.albedo_.data(), rows[0].v0, rows[0].v1, rows[0].t, 1.0 / ph_h, K);
+    } else {
+      sm = CollisionUpdate(r_, a_, t_.albedo_.data(), ones, ones, 0.0, 1.0, K);
+    }
+    // Forced exits from this collision (more than kBatch - 1: the rest in batches of kBatch).
+    for (int i = 1; i <= first; ++i) ForcedExit(geom, q, *d, mu[i], phi[i], rows[i], rng);
+    const Vec3 d_in = *d;
+    const double mu0 = mu[0];
+    const CosSin phi0 = phi[0];
+    for (int m = first; m < forced_exits_; m += kBatch) {
+      const int nb = std::min(kBatch, forced_exits_ - m);
+      for (int i = 0; i < nb; ++i) {
+        u[i] = rng.Uniform();
+        phi[i] = SampleAzimuth(rng);
+      }
+      t_.phase_.SampleRowsBatch(hero_, u, static_cast<size_t>(nb), mu, rows);
+      for (int i = 0; i < nb; ++i) ForcedExit(geom, q, d_in, mu[i], phi[i], rows[i], rng);
+    }
     direct_ = forced_exits_ > 0;
-    for (size_t k = 0; k < K; ++k) a_[k] *= t_.albedo_[k];
-    *d = RotateDirection(*d, mu, phi.c, phi.s);
+    *d = RotateDirection(d_in, mu0, phi0.c, phi0.s);
     ++order_;
     if (t_.order_ == VolumeOrder::kSingle) no_collisions_ = frozen_ = true;
     // Keep the ratios in range (the weights depend only on their ratios).
-    double rmax = 0;
-    for (size_t k = 0; k < K; ++k) rmax = std::max(rmax, r_[k]);
-    if (rmax > 1e100 || rmax < 1e-100) {
-      for (size_t k = 0; k < K; ++k) r_[k] /= rmax;
+    if (sm.sum > 1e100 || sm.sum < 1e-100) {
+      const double inv = 1.0 / sm.sum;
+      sm.max = 0;
+      for (size_t k = 0; k < K; ++k) {
+        r_[k] *= inv;
+        sm.max = std::max(sm.max, a_[k] * r_[k]);
+      }
+      sm.sum = SumR();
     }
-    return Roulette(rng);
+    return RouletteWith(rng, sm.max * (1.0 / (sm.sum / static_cast<double>(K))));
   }
 
   void OnWall(double t) {
     counters_->wall_hits++;
     if (frozen_) {
-      for (size_t k = 0; k < K_; ++k) a_[k] *= std::exp(-t_.sigma_t_[k] * t);
+      MulExpSum(a_, t_.neg_sigma_t_.data(), t, t_.ones_.data(), K_);
     } else if (!t_.same_sigma_t_) {
-      for (size_t k = 0; k < K_; ++k) r_[k] *= std::exp(-(t_.sigma_t_[k] - st_h_) * t);
+      MulExpSum(r_, seg_c_, t, t_.ones_.data(), K_);
     }
   }
 
   void Exit(const Vec3& p, const Vec3&, const BoundaryHit& hit, const Vec3& wo) {
     if (direct_) return;  // estimated by the forced exits of the last collision
-    const double inv_m = 1.0 / MeanR();
+    const double inv_m = 1.0 / (SumR() / static_cast<double>(K_));
     for (size_t k = 0; k < K_; ++k) w_[k] = a_[k] * r_[k] * inv_m;
     counters_->exits++;
     counters_->max_order = std::max(counters_->max_order, order_);
@@ -233,24 +288,25 @@ class ThreadTracer::Path {
 
   bool OnReflect(Rng& rng) {
     direct_ = false;
-    return !frozen_ || Roulette(rng);
+    if (!frozen_) return true;
+    const double inv_m = 1.0 / (SumR() / static_cast<double>(K_));
+    double wmax = 0;
+    for (size_t k = 0; k < K_; ++k) wmax = std::max(wmax, a_[k] * r_[k]);
+    return RouletteWith(rng, wmax * inv_m);
   }
 
   // Step cap, or a ray that can neither collide nor reach a wall: reported as step_limit.
   void End(Fate) { counters_->step_limit++; }
 
  private:
-  double MeanR() const {
+  double SumR() const {
     double s = 0;
     for (size_t k = 0; k < K_; ++k) s += r_[k];
-    return s / static_cast<double>(K_);
+    return s;
   }
 
-  // Russian roulette on the largest band weight; false if the photon is killed.
-  bool Roulette(Rng& rng) {
-    const double inv_m = 1.0 / MeanR();
-    double wmax = 0;
-    for (size_t k = 0; k < K_; ++k) wmax = std::max(wmax, a_[k] * r_[k] * inv_m);
+  // Russian roulette on the largest band weight wmax; false if the photon is killed.
+  bool RouletteWith(Rng& rng, double wmax) {
     if (wmax >= kRouletteThreshold * w0_) return true;
     const double q = wmax / (kRouletteThreshold * w0_);
     if (!(q > 0) || rng.Uniform() >= q) {
@@ -263,39 +319,43 @@ class ThreadTracer::Path {
 
   // One forced exit from the collision at p (incoming direction d): a direction from the hero's
   // phase function followed straight to the wall, its refracted part tallied (file comment).
+  // With forced_roulette = tau > 0 the record is first rouletted on a bound of its largest band
+  // weight (file comment, "Forced-exit roulette"), before the per-band exps and the exit point.
+  // fmu, fphi: the direction (from the hero's phase function), rows: the table at fmu.
   template <class G>
-  void ForcedExit(const G& geom, const Vec3& p, const Vec3& d, Rng& rng) {
+  void ForcedExit(const G& geom, const Vec3& p, const Vec3& d, double fmu, const CosSin& fphi,
+                  const SpectralPhaseTable::Rows& rows, Rng& rng) {
     const size_t K = K_;
-    const double fmu = t_.phase_.Sample(hero_, rng.Uniform());
-    const CosSin fphi = SampleAzimuth(rng);
     const Vec3 fd = RotateDirection(d, fmu, fphi.c, fphi.s);
     const BoundaryHit fhit = geom.Exit(p, fd);
     const double ft = fhit.t;
     if (!std::isfinite(ft)) return;
-    const Vec3 fq = geom.Snap(p + fd * ft, fhit);
     const Vec3& fn = fhit.n;
     const double inv_eta = fhit.n_outside / geom.n_inside();
     const double fF = FresnelDielectric(std::abs(Dot(fd, fn)), inv_eta);
-    Vec3 fwo;
-    if (fF >= 1.0 || !Refract(-fd, -fn, inv_eta, &fwo)) return;
-    double fm = 0;
+    if (fF >= 1.0) return;
+    // rf_k = r_k p_k(mu) / p_h(mu); sm.max = max_k a_k rf_k (a already times the albedo).
+    SumMax sm;
     if (!t_.phase_.identical()) {
-      t_.phase_.EvalAll(fmu, phf_);
-      const double inv = 1.0 / phf_[hero_];
-      for (size_t k = 0; k < K; ++k) {
-        rf_[k] = r_[k] * phf_[k] * inv;
-        fm += rf_[k];
-      }
+      const double ph_h = rows.v0[hero_] * (1 - rows.t) + rows.v1[hero_] * rows.t;
+      sm = ForcedRatios(r_, a_, rows.v0, rows.v1, rows.t, 1.0 / ph_h, rf_, K);
     } else {
-      for (size_t k = 0; k < K; ++k) {
-        rf_[k] = r_[k];
-        fm += rf_[k];
+      const double* ones = t_.ones_.data();
+      sm = ForcedRatios(r_, a_, ones, ones, 0.0, 1.0, rf_, K);
+    }
+    double scale = (1.0 - fF) * static_cast<double>(K) / (sm.sum * forced_exits_);
+    if (forced_roulette_ > 0) {
+      // w_k = a_k rf_k e^{-sigma_t,k t} scale <= max_k(a_k rf_k) e^{-sigma_t,min t} scale.
+      const double bound = sm.max * std::exp(-t_.sigma_t_min_ * ft) * scale;
+      if (bound < forced_roulette_) {
+        if (!(bound > 0) || rng.Uniform() * forced_roulette_ >= bound) return;
+        scale *= forced_roulette_ / bound;
       }
     }
-    const double scale = (1.0 - fF) * static_cast<double>(K) / (fm * forced_exits_);
-    for (size_t k = 0; k < K; ++k) {
-      w_[k] = a_[k] * t_.albedo_[k] * rf_[k] * std::exp(-t_.sigma_t_[k] * ft) * scale;
-    }
+    Vec3 fwo;
+    if (!Refract(-fd, -fn, inv_eta, &fwo)) return;
+    ExpWeights(a_, rf_, t_.neg_sigma_t_.data(), ft, scale, w_, K);
+    const Vec3 fq = geom.Snap(p + fd * ft, fhit);
     counters_->exits++;
     counters_->max_order = std::max(counters_->max_order, order_ + 1);
     on_exit_(fq, fhit, Normalize(fwo), static_cast<const double*>(w_), order_ + 1);
@@ -305,17 +365,18 @@ class ThreadTracer::Path {
   const size_t K_;
   double* const r_;    // p_k / p_h (up to a common factor)
   double* const a_;    // albedo_b^n, roulette boosts, single-scattering attenuation
-  double* const ph_;   // phase densities at the sampled angle
   double* const w_;    // exit weights
   double* const rf_;   // forced exits: ratios with the forced direction's phase
-  double* const phf_;
   double* const absorbed_;
   TraceCounters* const counters_;
   OnExit& on_exit_;
   const int forced_exits_;
+  const double forced_roulette_;
   const double w0_;
   const size_t hero_;
   const double st_h_, inv_st_h_;
+  const double* const seg_c_;  // st_h - st_k (the exponent of the segment ratio per unit length)
+  const double* const seg_f_;  // st_k / st_h
   bool no_collisions_;   // clear hero band, or frozen
   bool frozen_ = false;  // kSingle after the first scattering: no more collisions are sampled
   bool direct_ = false;  // no wall reflection since the last collision (forced exits only)
@@ -326,9 +387,9 @@ class ThreadTracer::Path {
 template <TransportGeometry G, class OnExit>
 void ThreadTracer::TraceIn(const G& geom, Vec3 p, Vec3 d, double w0, Rng& rng, double* scratch,
                            double* absorbed, TraceCounters* counters, OnExit&& on_exit,
-                           int forced_exits) const {
+                           int forced_exits, double forced_roulette) const {
   Path<std::remove_reference_t<OnExit>> path(*this, w0, rng, scratch, absorbed, counters, on_exit,
-                                             forced_exits);
+                                             forced_exits, forced_roulette);
   Walk(geom, path, p, d, rng, static_cast<int64_t>(kMaxEvents));
 }
 

@@ -55,5 +55,35 @@ TEST(SpectralPhaseGuide, EvalInterpolatesAtEveryGuidePoint) {
   }
 }
 
+TEST(SpectralPhaseGuide, SampleRowsGivesTheSampleAndEvalAllBitForBit) {
+  // The tracer's fused loops use SampleRows/Locate instead of Sample + EvalAll: the same mu and
+  // the same interpolated densities, bit for bit (at and around the guide points and at random u).
+  std::vector<std::shared_ptr<const PhaseFunction>> phases = {std::make_shared<HenyeyGreensteinPhase>(0.95),
+                                                             std::make_shared<HenyeyGreensteinPhase>(0.5),
+                                                             std::make_shared<HenyeyGreensteinPhase>(-0.2)};
+  auto t = SpectralPhaseTable::Build(phases);
+  ASSERT_TRUE(t.ok());
+  std::vector<double> us;
+  for (int j = 0; j <= 8192; ++j) {
+    const double u = j / 8192.0;
+    for (double v : {u, std::nextafter(u, -1.0), std::nextafter(u, 2.0), u + 0.37 / 8192.0})
+      if (v >= 0 && v < 1) us.push_back(v);
+  }
+  double out[3];
+  for (size_t b = 0; b < phases.size(); ++b) {
+    for (double u : us) {
+      SpectralPhaseTable::Rows rows;
+      const double mu = t->SampleRows(b, u, &rows);
+      ASSERT_EQ(mu, t->Sample(b, u)) << b << " " << u;
+      t->EvalAll(mu, out);
+      const SpectralPhaseTable::Rows loc = t->Locate(mu);
+      for (size_t k = 0; k < phases.size(); ++k) {
+        ASSERT_EQ(rows.v0[k] * (1 - rows.t) + rows.v1[k] * rows.t, out[k]) << b << " " << u << " " << k;
+        ASSERT_EQ(loc.v0[k] * (1 - loc.t) + loc.v1[k] * loc.t, out[k]);
+      }
+    }
+  }
+}
+
 }  // namespace
 }  // namespace weft::thread
