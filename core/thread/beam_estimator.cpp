@@ -429,7 +429,7 @@ StatusOr<VolumeRun> RunBeam(const ThreadJob& job, const ThreadModel& model,
                          rec_w.resize(at + K);
                          for (size_t bnd = 0; bnd < K; ++bnd) rec_w[at + bnd] = xb * w[bnd];
                        },
-                       job.forced_exits);
+                       job.forced_exits, roulette);  // the tracer's pre-roulette (tracer.h)
       }
       // This photon's tallies, merged per cell (so the sums of squares are per photon), added to
       // the table in fixed point: integer sums are associative, so the result does not depend on
