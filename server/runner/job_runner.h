@@ -142,7 +142,9 @@ StatusOr<JobOutputs> RunJobInProcess(const PreparedJob& job, int threads = 1);
 
 // The model version that is part of every cache key: a new engine never serves an old result.
 // thread-engine 2: the one transport walk (core/transport/walk.h) and tally roulette change the
-// random sequence, so results of version 1 must not be served.
-inline constexpr char kServiceModelVersion[] = "weft 0.1.0 thread-engine 2; weftd tasks 1";
+// random sequence, so results of version 1 must not be served. thread-engine 3: the per-band
+// kernels (core/thread/band_math: own exp, last-bit changes) and the forced-exit roulette before
+// the per-band work (another random sequence, same expectation).
+inline constexpr char kServiceModelVersion[] = "weft 0.1.0 thread-engine 3; weftd tasks 1";
 
 }  // namespace weft::server
