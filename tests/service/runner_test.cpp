@@ -140,11 +140,18 @@ TEST(ThreadRunner, StopFlagCancelsATask) {
 // The merge of 4 tasks estimates the same quantity as one run of 4x the photons: the
 // energy-weighted difference of the two volume tables, relative to their combined standard
 // errors, is O(1); we require the chi-square per cell (cells with both values > 0) to be within
-// 5 sigma of its expectation 1 for the number of cells compared.
+// 5 sigma of its expectation 1 for the number of cells compared. That spread, sqrt(2 n), assumes
+// nearly independent cells, which holds for the plain walk (about one tally per photon), hence
+// forced_exits 0: with forced exits a photon adds to many cells, its tallies are correlated and
+// the chi-square's spread is several times wider (seen: seed pairs at -0.7 to +5.5 of these
+// sigmas with 2 forced exits, -1.2 to +1.2 without).
 TEST(ThreadRunner, MergedTasksAgreeWithOneRunWithinMonteCarloError) {
   const uint64_t per = 8192;
-  auto merged = Prepare(Spec(4 * per, 4), per);
-  auto single = Prepare(Spec(4 * per, 5), 4 * per);  // other seed: independent
+  auto merged_spec = Spec(4 * per, 4), single_spec = Spec(4 * per, 5);  // other seed: independent
+  merged_spec.set_forced_exits(0);
+  single_spec.set_forced_exits(0);
+  auto merged = Prepare(merged_spec, per);
+  auto single = Prepare(single_spec, 4 * per);
   std::vector<ThreadTally> ts;
   for (int i = 0; i < 4; ++i) ts.push_back(*DecodeThreadTally(merged->RunTask(i, nullptr, nullptr)->tally));
   auto m = MergeThreadTallies(ts);
