@@ -11,7 +11,6 @@
 #include <iostream>
 #include <sstream>
 #include <string>
-#include <thread>
 
 #include "client/cli/remote.h"
 #include "core/accuracy/pilot.h"
@@ -137,13 +136,8 @@ int Run(const Args& args) {
     return Print(*e, args.Has("json"), "server");
   }
 
-  int threads = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
-  if (args.Has("threads")) {
-    const auto t = args.GetInt("threads");
-    if (!t) return kExitBadInput;
-    if (*t < 1 || *t > 256) return BadInput(kName, "--threads: must be in [1, 256], got " + args.Get("threads"));
-    threads = static_cast<int>(*t);
-  }
+  int threads = 1, threads_exit = 0;
+  if (!ThreadsFlag(args, kName, &threads, &threads_exit)) return threads_exit;
   accuracy::PilotOptions po;
   po.seconds = pilot_seconds;
   po.threads = threads;

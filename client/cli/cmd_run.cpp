@@ -15,7 +15,6 @@
 #include <iostream>
 #include <sstream>
 #include <string>
-#include <thread>
 
 #include <google/protobuf/util/json_util.h>
 
@@ -167,13 +166,8 @@ int RunJob(const Args& args) {
   auto converted = convert::ThreadJobFromProto(*spec);
   if (!converted.ok()) return BadInput(kName, converted.status().message());
   thread::ThreadJob& job = converted->job;
-  int threads = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
-  if (args.Has("threads")) {
-    const auto t = args.GetInt("threads");
-    if (!t) return kExitBadInput;
-    if (*t < 1 || *t > 256) return BadInput(kName, "--threads: must be in [1, 256], got " + args.Get("threads"));
-    threads = static_cast<int>(*t);
-  }
+  int threads = 1, threads_exit = 0;
+  if (!ThreadsFlag(args, kName, &threads, &threads_exit)) return threads_exit;
   job.threads = threads;
   ProgressPrinter printer(isatty(2));
   job.progress = [&printer, acc = job.accuracy](const thread::ThreadProgress& p) {

@@ -4,7 +4,9 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <algorithm>
 #include <iostream>
+#include <thread>
 
 namespace weft::cli {
 namespace {
@@ -48,6 +50,22 @@ bool RegisterCommand(Command command) {
 int BadInput(const std::string& command, const std::string& message) {
   std::cerr << "weft " << command << ": " << message << "\n";
   return kExitBadInput;
+}
+
+bool ThreadsFlag(const Args& args, const std::string& command, int* threads, int* exit_code) {
+  *threads = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  if (!args.Has("threads")) return true;
+  const auto t = args.GetInt("threads");
+  if (!t) {
+    *exit_code = kExitBadInput;
+    return false;
+  }
+  if (*t < 1 || *t > 256) {
+    *exit_code = BadInput(command, "--threads: must be in [1, 256], got " + args.Get("threads"));
+    return false;
+  }
+  *threads = static_cast<int>(*t);
+  return true;
 }
 
 std::string Args::Get(const std::string& name) const {

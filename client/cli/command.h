@@ -55,6 +55,10 @@ int Dispatch(int argc, char** argv);
 // Prints "weft <command>: <message>" to stderr and returns kExitBadInput.
 int BadInput(const std::string& command, const std::string& message);
 
+// The `--threads N` flag: N in [1, 256], default the machine's hardware threads. On a bad value
+// prints the error (as BadInput) and returns false with *exit_code set.
+bool ThreadsFlag(const Args& args, const std::string& command, int* threads, int* exit_code);
+
 }  // namespace weft::cli
 
 #define WEFT_CLI_CONCAT_(a, b) a##b

@@ -9,7 +9,6 @@
 #include <fstream>
 #include <iostream>
 #include <map>
-#include <thread>
 
 #include "core/fabric/fabric_job.h"
 #include "core/io/exr_brdf.h"
@@ -26,13 +25,8 @@ constexpr const char* kName = "run";
 }  // namespace
 
 int RunFabricJob(const Args& args, weft::v1::FabricJobSpec spec, const std::string& spec_path) {
-  int threads = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
-  if (args.Has("threads")) {
-    const auto t = args.GetInt("threads");
-    if (!t) return kExitBadInput;
-    if (*t < 1 || *t > 256) return BadInput(kName, "--threads: must be in [1, 256], got " + args.Get("threads"));
-    threads = static_cast<int>(*t);
-  }
+  int threads = 1, threads_exit = 0;
+  if (!ThreadsFlag(args, kName, &threads, &threads_exit)) return threads_exit;
   if (args.Has("photons")) {
     const auto n = args.GetInt("photons");
     if (!n) return kExitBadInput;
