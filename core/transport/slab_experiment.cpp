@@ -9,7 +9,7 @@
 #include "core/transport/runner.h"
 #include "core/transport/slab.h"
 #include "core/transport/tracer.h"
-#include "core/transport/walk_pair.h"
+#include "core/transport/walk_x4.h"
 
 namespace weft {
 namespace {
@@ -133,8 +133,8 @@ struct SlabSource {
   TransportMode mode;
 };
 
-// One lane of the pair driver (walk_pair.h): `count` photons of the batch, traced with the
-// lane's own generator and tallied into the batch's tally when each one ends.
+// One lane of the 4-lane driver (walk_x4.h): `count` photons of the batch, traced with the
+// lane's own generator and tallied into the lane's tally when each one ends.
 struct SlabLane {
   SlabLane(const SlabTracer& tracer, const SlabSource& source, SlabTally* tally, uint64_t count)
       : path(tracer.Path(&ph, sink, &counters)), source_(source), tally_(tally), left_(count) {
@@ -166,6 +166,7 @@ struct SlabLane {
 
   Vec3& pos() { return ph.p; }
   Vec3& dir() { return ph.d; }
+  double& absorbed() { return sink.absorbed; }  // SlabSink::OnAbsorb only adds to it
 
   Photon ph;  // the current photon
   SlabSink sink;
@@ -179,23 +180,74 @@ struct SlabLane {
   uint64_t left_;
 };
 
+// The 4-lane walk (walk_x4.h), compiled twice: for AVX2 and for the baseline x86-64 (SSE2);
+// the same operations, so the same bits. This file is built with -fno-math-errno (the vector
+// square root is then one instruction; its value is the same).
+using WalkLanesFn = void (*)(const SlabGeometry&, SlabLane* const*, Rng*, int64_t);
+void WalkLanesPortable(const SlabGeometry& slab, SlabLane* const* lanes, Rng* rngs,
+                       int64_t max_steps) {
+  WalkX4(slab, lanes, rngs, max_steps);
+}
+#if defined(__x86_64__)
+[[gnu::target("avx2")]] void WalkLanesAvx2(const SlabGeometry& slab, SlabLane* const* lanes,
+                                           Rng* rngs, int64_t max_steps) {
+  WalkX4(slab, lanes, rngs, max_steps);
+}
+#endif
+
+bool CpuHasAvx2() {
+#if defined(__x86_64__)
+  __builtin_cpu_init();
+  return __builtin_cpu_supports("avx2");
+#else
+  return false;
+#endif
+}
+
+WalkLanesFn PickWalkLanes(slab_internal::Isa isa) {
+#if defined(__x86_64__)
+  // A function-local static: safe whatever the order of static initialisation.
+  static const bool avx2 = CpuHasAvx2();
+  if (isa != slab_internal::Isa::kPortable && avx2) return WalkLanesAvx2;
+#endif
+  return WalkLanesPortable;
+}
+
 }  // namespace
 
-void RunSlabBatch(const SlabSpec& spec, uint64_t count, Rng& batch_rng, SlabTally* tally) {
+namespace slab_internal {
+bool HasAvx2() { return CpuHasAvx2(); }
+
+void RunSlabBatchIsa(const SlabSpec& spec, uint64_t count, Rng& batch_rng, SlabTally* tally,
+                     Isa isa) {
   const SlabGeometry slab(spec.thickness, spec.n, spec.n_above, spec.n_below);
   const HenyeyGreensteinPhase hg(spec.g);
   const TransportMedium medium{spec.mus, spec.mua, &hg};
   const SlabTracer tracer(slab, medium, InlineHgPhase{spec.g}, spec.transport);
   const SlabSource source(spec, batch_rng);
-  // Two lanes (photons [0, ceil(count / 2)) and the rest), interleaved by WalkPair. Lane a draws
-  // from the batch's generator, lane b from a stream keyed by lane a's first draw.
-  const uint64_t count_a = (count + 1) / 2;
+  // Four lanes, lane i with photons [i count / 4, (i + 1) count / 4) in effect (the first
+  // count % 4 lanes one more), each with its own tally. Lane 0 draws from the batch's
+  // generator, lane i > 0 from a stream keyed by lane 0's first draw and i.
   const uint64_t key = batch_rng.NextU64();
-  Rng rng_b(key, 0, 1);
-  SlabLane a(tracer, source, tally, count_a), b(tracer, source, tally, count - count_a);
-  WalkPair(slab, a, batch_rng, b, rng_b, tracer.max_steps());
-  tally->counters.Merge(a.counters);
-  tally->counters.Merge(b.counters);
+  Rng rngs[4] = {batch_rng, Rng(key, 0, 1), Rng(key, 0, 2), Rng(key, 0, 3)};
+  SlabTally lane_tally[4];
+  SlabLane l0(tracer, source, &lane_tally[0], count / 4 + (count % 4 > 0)),
+      l1(tracer, source, &lane_tally[1], count / 4 + (count % 4 > 1)),
+      l2(tracer, source, &lane_tally[2], count / 4 + (count % 4 > 2)),
+      l3(tracer, source, &lane_tally[3], count / 4);
+  SlabLane* const lanes[4] = {&l0, &l1, &l2, &l3};
+  PickWalkLanes(isa)(slab, lanes, rngs, tracer.max_steps());
+  batch_rng = rngs[0];
+  // Merged in lane order: the same sums whatever the machine.
+  for (int i = 0; i < 4; ++i) {
+    tally->Merge(lane_tally[i]);
+    tally->counters.Merge(lanes[i]->counters);
+  }
+}
+}  // namespace slab_internal
+
+void RunSlabBatch(const SlabSpec& spec, uint64_t count, Rng& batch_rng, SlabTally* tally) {
+  slab_internal::RunSlabBatchIsa(spec, count, batch_rng, tally, slab_internal::Isa::kBest);
 }
 
 StatusOr<SlabResult> RunSlab(const SlabSpec& spec) {

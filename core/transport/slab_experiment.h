@@ -74,6 +74,15 @@ struct SlabResult {
 StatusOr<SlabResult> RunSlab(const SlabSpec& spec);
 
 // Runs `count` photons of the experiment into *tally with rng (one batch); exposed for benchmarks.
+// The 4-lane walk (walk_x4.h), AVX2 where the CPU has it: the same bits either way.
 void RunSlabBatch(const SlabSpec& spec, uint64_t count, Rng& rng, SlabTally* tally);
+
+namespace slab_internal {
+// For tests: RunSlabBatch with the instruction set forced (kAvx2 falls back to kPortable on a
+// CPU without AVX2; HasAvx2 says whether it does).
+enum class Isa : uint8_t { kBest, kPortable, kAvx2 };
+void RunSlabBatchIsa(const SlabSpec& spec, uint64_t count, Rng& rng, SlabTally* tally, Isa isa);
+bool HasAvx2();
+}  // namespace slab_internal
 
 }  // namespace weft

@@ -214,6 +214,18 @@ class SingleBandPath {
 
   Fate fate = Fate::kExited;
 
+  // The constants, for drivers that re-express this path's arithmetic (the 4-lane slab walk,
+  // walk_x4.h: the same operations on the same values).
+  const PhaseSampler& phase() const { return phase_; }
+  const ziggurat_internal::Tables& exp_tables() const { return exp_tables_; }
+  const direction_internal::AzimuthTable& azimuth() const { return azimuth_; }
+  double sigma_t() const { return sigma_t_; }
+  double inv_sigma_t() const { return inv_sigma_t_; }
+  double albedo() const { return albedo_; }
+  double roulette_threshold() const { return roulette_threshold_; }
+  int max_scatterings() const { return max_scatterings_; }
+  bool analog() const { return analog_; }
+
  private:
   Photon* ph_;
   Sink& sink_;

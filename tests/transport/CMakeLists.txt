@@ -9,3 +9,6 @@ if(TARGET weft)
            $<TARGET_FILE:weft>)
   set_tests_properties(transport_cli_slab PROPERTIES LABELS unit TIMEOUT 120)
 endif()
+# The 4-lane walk (walk_x4.h) against Walk, and its AVX2 and portable builds against each other.
+weft_test(transport_walk_x4_test SOURCES walk_x4_test.cpp LIBS weft_transport)
+set_source_files_properties(walk_x4_test.cpp PROPERTIES COMPILE_OPTIONS -fno-math-errno)

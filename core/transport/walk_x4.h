@@ -1,0 +1,293 @@
+// The 4-lane slab walk: four independent photon histories stepped together in 4-wide vectors
+// (AVX2 registers of four doubles where the CPU has them), each exactly as Walk (walk.h) steps
+// it with SingleBandPath<InlineHgPhase, ...> in a SlabGeometry. It is not a second walk: it is a
+// vector re-expression of WalkStep for the common step (a collision that scatters), and every
+// other step runs WalkStep itself, per lane.
+//
+// One iteration, for the four lanes at once, speculatively from each lane's state before the step:
+//  * the free path: one draw, the ziggurat's fast path (table gathers), s = Exp(1) / sigma_t;
+//  * the slab's Contains and Exit (the wall distance t, decided by the sign of d.z), s < t;
+//  * the collision of SingleBandPath::Collide: weighted, w (1 - albedo) to the photon's absorbed
+//    sum and w -= that; analog, the absorption coin (one draw) against the albedo;
+//  * the scattering: one draw, InlineHgPhase's cos theta, AzimuthFromBits (table gathers),
+//    RotateDirection (copysign, one division, one square root).
+// A lane's result is kept (committed) only if its step was that common one: the fast
+// ziggurat path, a collision, no roulette (weighted: the weight stays >= the threshold), not
+// absorbed (analog), below the scattering cap and the step cap. Otherwise the lane's state is
+// left as it was before the step and the step runs in scalar code by StepLane (walk_pair.h), i.e.
+// WalkStep with the lane's own path and generator: wall hits (exits, Fresnel, refraction, total
+// internal reflection), the ziggurat's slow path and tail, roulette, analog absorption, the caps,
+// the end of a history (Finish) and the lane's next photon (Start, the refill). A lane whose
+// photon ended takes the next one of its own sequence at once, so all four lanes stay busy until
+// their sequences run out.
+//
+// Same bits: the vector code does the same IEEE operations (+, -, *, /, sqrt, compares, selects)
+// in the same order on the same values as the scalar code, in every lane (the build has
+// -ffp-contract=off, so no fused multiply-add in either); integer-to-double conversions are exact
+// in both (values below 2^53). So each lane's photons get exactly Walk's draws, fates, weights
+// and directions: tests/transport/walk_x4_test.cpp checks it photon by photon, bit for bit,
+// against Walk on the same generators, for weighted and analog transport, collimated and
+// Lambertian light, matched and mismatched walls, finite and semi-infinite slabs and a tiny step
+// cap. A clear medium (sigma_t = 0: no free path is drawn) runs every step in scalar code.
+//
+// The kernel is a template written with GCC vector extensions and no intrinsics; the caller
+// instantiates it in a [[gnu::target("avx2")]] function and in a plain one (SSE2: pairs of
+// doubles), picked at load time (slab_experiment.cpp), same bits; compile the caller with
+// -fno-math-errno (the square root then is one vector instruction; the value is the same).
+//
+// A Lane is WalkPair's (walk_pair.h) with a SingleBandPath<InlineHgPhase, Sink> `path` and:
+//   Photon ph;              the current photon (pos() and dir() are ph.p and ph.d)
+//   double& absorbed();     the sink's running sum of this photon's OnAbsorb weights: the vector
+//                           step adds w (1 - albedo) to it itself, so the sink's OnAbsorb must be
+//                           exactly that sum (nothing else).
+// Each lane has its own generator (rngs[i]) and traces its photons in its own fixed order, so
+// each lane's results are a deterministic function of its generator; tallies kept per lane and
+// merged in lane order are deterministic too.
+// Thread safety: touches only its arguments.
+#pragma once
+
+#include <bit>
+#include <cmath>
+#include <cstdint>
+#include <cstring>
+#include <type_traits>
+
+#include "core/base/math.h"
+#include "core/base/rng.h"
+#include "core/transport/direction.h"
+#include "core/transport/exponential.h"
+#include "core/transport/slab.h"
+#include "core/transport/tracer.h"
+#include "core/transport/walk_pair.h"
+
+// The 32-byte vector types are only passed between always-inlined helpers (no ABI crossing);
+// g++ reports the ABI note at the end of the including file, so it stays off there.
+#pragma GCC diagnostic ignored "-Wpsabi"
+
+namespace weft {
+namespace x4_internal {
+
+typedef double D4 __attribute__((vector_size(32)));
+typedef int64_t I4 __attribute__((vector_size(32)));  // also the type of D4 comparisons
+typedef uint64_t U4 __attribute__((vector_size(32)));
+
+[[gnu::always_inline]] inline D4 Splat(double x) { return D4{x, x, x, x}; }
+[[gnu::always_inline]] inline I4 SplatI(int64_t x) { return I4{x, x, x, x}; }
+// Bit i set iff lane i of the mask is set.
+[[gnu::always_inline]] inline unsigned Bits(const I4& m) {
+  return static_cast<unsigned>((m[0] != 0) | (m[1] != 0) << 1 | (m[2] != 0) << 2 |
+                               (m[3] != 0) << 3);
+}
+
+// Exact conversions of unsigned integers to double (AVX2 has no 64-bit integer conversion): a
+// value below 2^52 OR-ed into the significand of 2^52, minus 2^52. The scalar code converts the
+// same values exactly, so the results are the same doubles.
+[[gnu::always_inline]] inline D4 Below52ToDouble(const U4& x) {
+  constexpr uint64_t kTwo52Bits = 0x4330000000000000ull;
+  return std::bit_cast<D4>(x | kTwo52Bits) - Splat(0x1.0p52);
+}
+// x < 2^53: high and low 32-bit halves converted exactly, hi 2^32 + lo is exact (< 2^53).
+[[gnu::always_inline]] inline D4 Below53ToDouble(const U4& x) {
+  return Below52ToDouble(x >> 32) * Splat(0x1.0p32) + Below52ToDouble(x & 0xffffffffull);
+}
+
+[[gnu::always_inline]] inline D4 Gather(const double* t, const U4& i) {
+  return D4{t[i[0]], t[i[1]], t[i[2]], t[i[3]]};
+}
+[[gnu::always_inline]] inline D4 Sqrt(const D4& x) {
+  return D4{std::sqrt(x[0]), std::sqrt(x[1]), std::sqrt(x[2]), std::sqrt(x[3])};
+}
+
+// Four xoshiro256** generators (Rng, core/base/rng.h), word k of lane i in s[k][i]; multiplies
+// by 5 and 9 as shift-and-add (AVX2 has no 64-bit multiply), rotations as two shifts.
+struct Rng4 {
+  U4 s0, s1, s2, s3;
+};
+[[gnu::always_inline]] inline U4 Rotl(const U4& x, int k) { return (x << k) | (x >> (64 - k)); }
+[[gnu::always_inline]] inline U4 Next(Rng4& r) {
+  const U4 x5 = (r.s1 << 2) + r.s1;
+  const U4 rot = Rotl(x5, 7);
+  const U4 result = (rot << 3) + rot;
+  const U4 t = r.s1 << 17;
+  r.s2 ^= r.s0;
+  r.s3 ^= r.s1;
+  r.s1 ^= r.s2;
+  r.s0 ^= r.s3;
+  r.s2 ^= t;
+  r.s3 = Rotl(r.s3, 45);
+  return result;
+}
+
+// Rng is four 64-bit words (trivially copyable): moved in and out of the vectors by memcpy.
+static_assert(std::is_trivially_copyable_v<Rng> && sizeof(Rng) == 4 * sizeof(uint64_t));
+
+// a where the mask m is set, else b: bitwise (GCC's vector ?: goes through memory here).
+template <class V>
+[[gnu::always_inline]] inline V Select(const I4& m, const V& a, const V& b) {
+  const U4 mu = std::bit_cast<U4>(m);
+  return std::bit_cast<V>((std::bit_cast<U4>(a) & mu) | (std::bit_cast<U4>(b) & ~mu));
+}
+
+// The four lanes' walk state, lane i in element i of every vector.
+struct State {
+  D4 px, py, pz, dx, dy, dz, w, absorbed;
+  I4 n_scatter, steps;
+  U4 s0, s1, s2, s3;  // the generators' words
+
+  template <class Lane>
+  void Put(int i, Lane& lane, const Rng& rng) {
+    const Photon& ph = lane.ph;
+    px[i] = ph.p.x, py[i] = ph.p.y, pz[i] = ph.p.z;
+    dx[i] = ph.d.x, dy[i] = ph.d.y, dz[i] = ph.d.z;
+    w[i] = ph.w;
+    absorbed[i] = lane.absorbed();
+    n_scatter[i] = ph.n_scatter;
+    steps[i] = lane.steps;
+    uint64_t words[4];
+    std::memcpy(words, &rng, sizeof(words));
+    s0[i] = words[0], s1[i] = words[1], s2[i] = words[2], s3[i] = words[3];
+  }
+  Rng GetRng(int i) const {
+    struct Words {
+      uint64_t w[4];
+    };
+    return std::bit_cast<Rng>(Words{{s0[i], s1[i], s2[i], s3[i]}});
+  }
+  // Lane i's state back into the lane; returns its generator.
+  template <class Lane>
+  Rng Get(int i, Lane& lane) const {
+    Photon& ph = lane.ph;
+    ph.p = {px[i], py[i], pz[i]};
+    ph.d = {dx[i], dy[i], dz[i]};
+    ph.w = w[i];
+    lane.absorbed() = absorbed[i];
+    ph.n_scatter = static_cast<int>(n_scatter[i]);
+    lane.steps = steps[i];
+    return GetRng(i);
+  }
+};
+
+}  // namespace x4_internal
+
+// Runs every photon of the four lanes (lanes[0..3], generators rngs[0..3], updated at the end).
+// All lanes share one slab, medium and options (their paths are built by one Tracer).
+template <class Lane>
+[[gnu::always_inline]] inline void WalkX4(const SlabGeometry& geom, Lane* const* lanes, Rng* rngs,
+                                          int64_t max_steps) {
+  using namespace x4_internal;
+  const auto& path = lanes[0]->path;
+  const bool vector_steps = path.sigma_t() > 0;  // else no free path is drawn: all scalar
+  const bool analog = path.analog();
+  const ziggurat_internal::Tables& zt = path.exp_tables();
+  const direction_internal::AzimuthTable& az = path.azimuth();
+  const InlineHgPhase hg = path.phase();
+  const D4 zero = Splat(0.0), one = Splat(1.0), inf = Splat(HUGE_VAL);
+  const D4 bottom = Splat(-geom.thickness());
+  const D4 inv_sigma_t = Splat(path.inv_sigma_t()), albedo = Splat(path.albedo());
+  const D4 one_minus_albedo = Splat(1.0 - path.albedo());
+  const D4 threshold = Splat(path.roulette_threshold());
+  const I4 max_scatterings = SplatI(path.max_scatterings()), step_cap = SplatI(max_steps);
+
+  State st;
+  unsigned live = 0;
+  I4 live4 = SplatI(0);
+  for (int i = 0; i < 4; ++i) {
+    if (lanes[i]->Start(rngs[i])) live |= 1u << i, live4[i] = -1;
+    st.Put(i, *lanes[i], rngs[i]);
+  }
+  while (live) {
+    unsigned scalar = live;  // the lanes whose step runs in scalar code
+    if (vector_steps) {
+      const D4 px = st.px, py = st.py, pz = st.pz, dx = st.dx, dy = st.dy, dz = st.dz;
+      const D4 w = st.w, ab = st.absorbed;
+      const I4 n_scatter = st.n_scatter, steps = st.steps;
+      const Rng4 r0{st.s0, st.s1, st.s2, st.s3};
+      Rng4 r = r0;
+      // Free path (SampleExponential's fast path) and the slab's walls (SlabGeometry).
+      const U4 b1 = Next(r);
+      const U4 layer = b1 & 0xffull;
+      const D4 u = Below53ToDouble(b1 >> 11) * Splat(0x1.0p-53);
+      I4 ok = u < Gather(zt.ratio, layer);
+      const D4 s = u * Gather(zt.x, layer) * inv_sigma_t;
+      const D4 qx = px + dx * s, qy = py + dy * s, qz = pz + dz * s;
+      const I4 inside = (s < inf) & (qz <= zero) & (qz >= bottom);
+      const D4 plane = Select(dz > zero, zero, bottom);
+      D4 t = (plane - pz) / dz;
+      t = Select(t < zero, zero, t);
+      t = Select(dz != zero, t, inf);
+      ok &= inside | (s < t);
+      ok &= live4 & (steps < step_cap) & (n_scatter < max_scatterings);
+      // The collision (SingleBandPath::Collide).
+      D4 w_new = w, ab_new = ab;
+      if (analog) {
+        const U4 b2 = Next(r);
+        const D4 u2 = Below53ToDouble(b2 >> 11) * Splat(0x1.0p-53);
+        ok &= ~(u2 >= albedo);
+      } else {
+        const D4 absorbed = w * one_minus_albedo;
+        ab_new = Select(absorbed > zero, ab + absorbed, ab);
+        w_new = w - absorbed;
+        ok &= ~(w_new < threshold);
+      }
+      // The scattering: InlineHgPhase, AzimuthFromBits, RotateDirection.
+      const U4 b3 = Next(r);
+      const D4 uh = Below52ToDouble(b3 >> 32) * Splat(0x1.0p-32);
+      const D4 ht = Splat(hg.a) + Splat(hg.b) * uh;
+      const D4 num = Splat(hg.c) * uh * (Splat(hg.a) + Splat(hg.g) * uh) - Splat(hg.a2);
+      const D4 v = num / (ht * ht);
+      const D4 lo = Select(v < Splat(-1.0), Splat(-1.0), v);
+      const D4 mu = Select(lo > one, one, lo);
+      const U4 k = b3 & 0xffffffffull;
+      constexpr int kShift = 32 - direction_internal::kAzimuthSectorBits;
+      const D4 rr = Below52ToDouble(k & ((1ull << kShift) - 1)) -
+                    Splat(static_cast<double>(1u << (kShift - 1)) - 0.5);
+      const D4 th = rr * Splat(kTwoPi * 0x1.0p-32);
+      const D4 t2 = th * th;
+      const D4 sn =
+          th + th * t2 * (Splat(-1.0 / 6) + t2 * (Splat(1.0 / 120) + t2 * Splat(-1.0 / 5040)));
+      const D4 cs = one + t2 * (Splat(-0.5) + t2 * (Splat(1.0 / 24) + t2 * Splat(-1.0 / 720)));
+      const U4 j = k >> kShift;
+      const D4 c0 = Gather(az.c, j), s0 = Gather(az.s, j);
+      const D4 cos_phi = c0 * cs - s0 * sn, sin_phi = s0 * cs + c0 * sn;
+      const D4 st2 = one - mu * mu;
+      const D4 sin_theta = Sqrt(Select(st2 > zero, st2, zero));
+      const D4 sign = std::bit_cast<D4>((std::bit_cast<U4>(dz) & (1ull << 63)) |
+                                        std::bit_cast<uint64_t>(1.0));
+      const D4 a = Splat(-1.0) / (sign + dz);
+      const D4 b = dx * dy * a;
+      const D4 sx = one + sign * dx * dx * a, sy = sign * b, sz = -sign * dx;
+      const D4 tx = b, ty = sign + dy * dy * a, tz = -dy;
+      const D4 c = sin_theta * cos_phi, ss = sin_theta * sin_phi;
+      const D4 ndx = sx * c + tx * ss + dx * mu, ndy = sy * c + ty * ss + dy * mu,
+               ndz = sz * c + tz * ss + dz * mu;
+      // Commit the lanes whose step was this one.
+      st.px = Select(ok, qx, px);
+      st.py = Select(ok, qy, py);
+      st.pz = Select(ok, qz, pz);
+      st.dx = Select(ok, ndx, dx);
+      st.dy = Select(ok, ndy, dy);
+      st.dz = Select(ok, ndz, dz);
+      st.w = Select(ok, w_new, w);
+      st.absorbed = Select(ok, ab_new, ab);
+      st.n_scatter = n_scatter - ok;  // ok is -1 where set
+      st.steps = steps - ok;
+      st.s0 = Select(ok, r.s0, r0.s0);
+      st.s1 = Select(ok, r.s1, r0.s1);
+      st.s2 = Select(ok, r.s2, r0.s2);
+      st.s3 = Select(ok, r.s3, r0.s3);
+      scalar = live & ~Bits(ok);
+    }
+    // The other steps: WalkStep per lane (StepLane: also the end of a history and the refill).
+    while (scalar) {
+      const int i = __builtin_ctz(scalar);
+      scalar &= scalar - 1;
+      Lane& lane = *lanes[i];
+      Rng rng = st.Get(i, lane);
+      if (!StepLane(geom, lane, rng, max_steps)) live &= ~(1u << i), live4[i] = 0;
+      st.Put(i, lane, rng);
+    }
+  }
+  for (int i = 0; i < 4; ++i) rngs[i] = st.GetRng(i);
+}
+
+}  // namespace weft
