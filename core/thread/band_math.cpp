@@ -1,5 +1,7 @@
 #include "core/thread/band_math.h"
 
+#include <algorithm>
+#include <cmath>
 #include <cstring>
 
 // The 32-byte vector type is only passed between always-inlined helpers (no ABI crossing).
@@ -237,6 +239,25 @@ SumMax ForcedRatios(const double* r, const double* a, const double* v0, const do
 void ExpWeights(const double* a, const double* rf, const double* c, double s, double scale,
                 double* w, size_t n) {
   Best().exp_weights(a, rf, c, s, scale, w, n);
+}
+
+double ForcedRatioBound(const double* r, const double* a, const double* lo, const double* hi,
+                        size_t n) {
+  double total = 0;
+  for (size_t i = 0; i < n; ++i) total += r[i] * lo[i];
+  double out = 0;
+  for (size_t i = 0; i < n; ++i) {
+    const double x = r[i] * hi[i];
+    double b;
+    if (std::isinf(x)) {
+      b = a[i];
+    } else {
+      const double rest = std::max(0.0, total - r[i] * lo[i]);
+      b = x + rest > 0 ? a[i] * x / (x + rest) : 0.0;
+    }
+    out = std::max(out, b);
+  }
+  return out;
 }
 
 }  // namespace weft::thread

@@ -53,6 +53,16 @@ SumMax ForcedRatios(const double* r, const double* a, const double* v0, const do
 void ExpWeights(const double* a, const double* rf, const double* c, double s, double scale,
                 double* w, size_t n);
 
+// A bound on ForcedRatios' max / sum over every direction (tracer.h, the forced-exit roulette):
+// with rf_i = r_i rho_i, rho_i in [lo_i, hi_i] (hi_i may be +inf),
+//   max_i(a_i rf_i) / sum_j rf_j <= max_i a_i x_i / (x_i + L_i),  x_i = r_i hi_i,
+//   L_i = sum_{j != i} r_j lo_j
+// (a_i rf_i / sum rf <= a_i rf_i / (rf_i + L_i), increasing in rf_i <= x_i; a term with x_i = inf
+// is a_i). r, a, lo >= 0. Returned as computed (scalar, left to right; callers add a margin for
+// rounding).
+double ForcedRatioBound(const double* r, const double* a, const double* lo, const double* hi,
+                        size_t n);
+
 // The kernels of one instruction set (the functions above call the CPU's best, picked at load).
 struct BandKernels {
   void (*exp_array)(const double*, double*, size_t);

@@ -66,6 +66,12 @@ class ThreadWall {
     return h;
   }
   bool Contains(const Vec3& q) const { return q.x * q.x + q.y * q.y <= r_ * r_; }
+  // A lower bound on the distance from q (inside) to the wall along any direction: R - |q_xy|
+  // (the distance along d is (R - |q_xy|) / |d_xy| or more), shrunk by a relative 1e-12 so that
+  // rounding cannot put it above Exit(q, d).t (the tracer's forced-exit roulette relies on it).
+  double MinDistanceToWall(const Vec3& q) const {
+    return std::max(0.0, (r_ - std::sqrt(q.x * q.x + q.y * q.y)) * (1 - 1e-12) - 1e-12 * r_);
+  }
   Vec3 Snap(const Vec3& p, const BoundaryHit&) const {
     double x = p.x, y = p.y;
     ProjectToWall(&x, &y, r_);

@@ -95,6 +95,30 @@ StatusOr<SpectralPhaseTable> SpectralPhaseTable::Build(
       }
     }
   }
+  // Ratio bounds (see the header): extremes of v_k / v_h over the nodes with v_h > 0; a node
+  // with v_h = 0 < v_k makes the ratio unbounded on its intervals.
+  t.ratio_min_.assign(nb * nb, HUGE_VAL);
+  t.ratio_max_.assign(nb * nb, 0.0);
+  for (size_t h = 0; h < nb; ++h) {
+    for (size_t i = 0; i < n; ++i) {
+      const double vh = t.values_[i * nb + h];
+      for (size_t k = 0; k < nb; ++k) {
+        const double vk = t.values_[i * nb + k];
+        double& lo = t.ratio_min_[h * nb + k];
+        double& hi = t.ratio_max_[h * nb + k];
+        if (vh > 0) {
+          lo = std::min(lo, vk / vh);
+          hi = std::max(hi, vk / vh);
+        } else if (vk > 0) {
+          hi = HUGE_VAL;
+        }
+      }
+    }
+    for (size_t k = 0; k < nb; ++k) {
+      if (t.ratio_min_[h * nb + k] > t.ratio_max_[h * nb + k]) t.ratio_min_[h * nb + k] = 0;
+    }
+    t.ratio_min_[h * nb + h] = t.ratio_max_[h * nb + h] = 1.0;
+  }
   t.mu_guide_[0] = 0;  // a valid lower bound for any argument (also below the guide's range)
   for (size_t b = 0; b < nb; ++b) t.cdf_guide_[b * (kCdfGuide + 1)] = 0;
   return t;
@@ -147,13 +171,36 @@ double SpectralPhaseTable::SampleRows(size_t b, double u, Rows* rows) const {
   // is Interval(mu)'s, or its neighbour when mu is a node, where both give the node's value
   // exactly (weight 0 or 1). Otherwise search as Locate does. (The nodes' mu and dm are the
   // sampling nodes' copies of mus_[lo], mus_[lo + 1] - mus_[lo]: the same bits.)
+  *rows = RowsAt(b, mu, lo);
+  return mu;
+}
+
+SpectralPhaseTable::Rows SpectralPhaseTable::RowsAt(size_t b, double mu, size_t lo) const {
   const SampleNode* sn = &snodes_[b * mus_.size() + lo];
   if (mu >= sn[0].mu && mu <= sn[1].mu) {
-    *rows = {&values_[lo * bands_], &values_[(lo + 1) * bands_], (mu - sn[0].mu) / sn[0].dm};
-  } else {
-    *rows = Locate(mu);
+    return {&values_[lo * bands_], &values_[(lo + 1) * bands_], (mu - sn[0].mu) / sn[0].dm};
   }
-  return mu;
+  return Locate(mu);
+}
+
+void SpectralPhaseTable::SampleBatch(size_t b, const double* u, size_t count, double* mu,
+                                     uint32_t* lo) const {
+  const size_t n = mus_.size();
+  const uint32_t* guide = &cdf_guide_[b * (kCdfGuide + 1)];
+  const SampleNode* nodes = &snodes_[b * n];
+  auto bin = [](double x) {
+    return std::min(kCdfGuide - 1, static_cast<size_t>(std::max(0.0, x) * static_cast<double>(kCdfGuide)));
+  };
+  for (size_t i = 0; i < count; ++i) __builtin_prefetch(&guide[bin(u[i])]);
+  for (size_t i = 0; i < count; ++i) {
+    const uint32_t g = guide[bin(u[i])];
+    __builtin_prefetch(&nodes[g == 0 ? 0 : std::min<size_t>(g - 1, n - 2)]);
+  }
+  for (size_t i = 0; i < count; ++i) {
+    size_t l;
+    mu[i] = SampleAt(b, u[i], &l);
+    lo[i] = static_cast<uint32_t>(l);
+  }
 }
 
 void SpectralPhaseTable::SampleRowsBatch(size_t b, const double* u, size_t count, double* mu,

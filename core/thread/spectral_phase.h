@@ -11,6 +11,7 @@
 // Thread safety: immutable after construction.
 #pragma once
 
+#include <algorithm>
 #include <cstdint>
 #include <memory>
 #include <vector>
@@ -56,6 +57,35 @@ class SpectralPhaseTable {
   // guide entries, then of the nodes and rows), so their cache misses overlap instead of
   // following one another (they were most of the sampling time in the cotton example).
   void SampleRowsBatch(size_t b, const double* u, size_t count, double* mu, Rows* rows) const;
+  // The sampling half of SampleRowsBatch, for callers that may not need every sample's rows (the
+  // tracer's forced exits rouletted before their per-band work): mu[i] = Sample(b, u[i]) (the same
+  // bits) and lo[i] its interval, with the guide and node reads prefetched but not the rows.
+  // RowsAt(b, mu[i], lo[i]) then gives what SampleRows would have written (the same bits), and
+  // PrefetchRows(lo[i]) issues its reads ahead.
+  void SampleBatch(size_t b, const double* u, size_t count, double* mu, uint32_t* lo) const;
+  Rows RowsAt(size_t b, double mu, size_t lo) const;
+  void PrefetchRows(size_t lo) const {
+    const char* row = reinterpret_cast<const char*>(&values_[lo * bands_]);
+    const size_t bytes = 2 * bands_ * sizeof(double);
+    for (size_t off = 0; off < bytes; off += 64) __builtin_prefetch(row + off);
+    __builtin_prefetch(row + bytes - 1);
+  }
+  // Prefetches for a coming SampleRows(b, u): PrefetchGuide issues the read of u's guide entry;
+  // PrefetchNode (later, once that entry has arrived) reads it and issues the reads of the node and
+  // the rows the sample will most likely use (those of a guide bin that holds no node).
+  void PrefetchGuide(size_t b, double u) const { __builtin_prefetch(&cdf_guide_[b * (kCdfGuide + 1) + GuideBin(u)]); }
+  void PrefetchNode(size_t b, double u) const {
+    const uint32_t g = cdf_guide_[b * (kCdfGuide + 1) + GuideBin(u)];
+    const size_t lo = g == 0 ? 0 : std::min<size_t>(g - 1, mus_.size() - 2);
+    __builtin_prefetch(&snodes_[b * mus_.size() + lo]);
+    PrefetchRows(lo);
+  }
+  // Bounds of the density ratios p_k(mu) / p_h(mu) over all mu in [-1, 1] where p_h(mu) > 0, for
+  // hero h: RatioMin(h)[k] <= p_k / p_h <= RatioMax(h)[k] (rows of bands() values; +inf when p_h
+  // vanishes at a node where p_k does not). Exact for the tabulated densities: on each interval
+  // both are linear in mu, so their ratio is monotone and its extremes lie at the nodes.
+  const double* RatioMin(size_t h) const { return &ratio_min_[h * bands_]; }
+  const double* RatioMax(size_t h) const { return &ratio_max_[h * bands_]; }
   double MeanCosine(size_t b) const { return g_[b]; }
   // max over bands of |g(table) - g(source)|.
   double MaxMeanCosineError() const { return g_error_; }
@@ -86,6 +116,10 @@ class SpectralPhaseTable {
   };
   std::vector<SampleNode> snodes_;
   double SampleAt(size_t b, double u, size_t* lo) const;
+  std::vector<double> ratio_min_, ratio_max_;  // [h * bands + k]
+  static size_t GuideBin(double u) {
+    return std::min(kCdfGuide - 1, static_cast<size_t>(std::max(0.0, u) * static_cast<double>(kCdfGuide)));
+  }
   std::vector<double> g_;
   double g_error_ = 0;
 };

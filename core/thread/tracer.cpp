@@ -12,6 +12,7 @@ void TraceCounters::Add(const TraceCounters& o) {
   wall_hits += o.wall_hits;
   exits += o.exits;
   roulette_kills += o.roulette_kills;
+  forced_skipped += o.forced_skipped;
   step_limit += o.step_limit;
   max_order = std::max(max_order, o.max_order);
 }
@@ -20,7 +21,7 @@ std::string TraceCounters::ToString() const {
   std::ostringstream s;
   s << "TraceCounters{photons=" << photons << " collisions=" << collisions
     << " collisions_after_first=" << collisions_after_first << " wall_hits=" << wall_hits
-    << " exits=" << exits << " roulette_kills=" << roulette_kills << " step_limit=" << step_limit
+    << " exits=" << exits << " roulette_kills=" << roulette_kills << " forced_skipped=" << forced_skipped << " step_limit=" << step_limit
     << " max_order=" << max_order << "}";
   return s.str();
 }

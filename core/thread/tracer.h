@@ -43,18 +43,31 @@
 //
 // Forced-exit roulette (forced_roulette = tau > 0; 0, the default, is off): most forced exits
 // start far from the wall and carry almost nothing (cotton example: ~80 % of the records below
-// 1e-3). Before the per-band exps, the exit point and on_exit, a record gets the bound
-//     B = max_k(a_k albedo_k r'_k) e^{-sigma_t,min t} (1 - F) / (M mean_k r'_k) >= max_b w_b
-// (the phase ratios r' are known by then, the exit segment only through sigma_t,min). If
-// B < tau it survives with probability B / tau and all its band weights are multiplied by
-// tau / B: unbiased for any B > 0 (E = (B / tau)(tau / B) = 1); B >= max w_b keeps the survivors'
-// largest weight <= tau. The beam estimator passes its tally roulette's threshold: a record then
-// goes through both roulettes with the same tau, and their composition is that roulette alone in
-// distribution (survival (B / tau)(w_max tau / B) / tau = w_max / tau, weight tau / w_max); only
-// the per-record work of the records it drops is saved. Dropped records are not counted in
-// counters.exits. Whatever uses the weights (R, T, A, the cross-section) then sees unbiased,
-// slightly noisier values. Tested: tests/thread/forced_roulette_test.cpp (exit tallies with and
-// without, bin by bin within Monte Carlo error).
+// 1e-3). A record's largest band weight has the bound
+//     B2 = max_k(a_k albedo_k r'_k) e^{-sigma_t,min t} (1 - F) / (M mean_k r'_k) >= max_b w_b,
+// and the record is kept with probability min(1, B2 / tau), its weights times tau / B2 if below:
+// unbiased for any B2 > 0, and the survivors' largest weight stays <= tau. That roulette is run
+// as a chain on looser bounds known earlier, so that dropped records (and whole collisions) cost
+// less: B0 = C e^{-sigma_t,min d} for the whole collision before any forced direction is drawn
+// (d = the geometry's lower bound on the wall distance, ThreadWall::MinDistanceToWall: R - |q_xy|;
+// C = (K / M) ForcedRatioBound of the a_k, r_k and the hero's phase-ratio bounds
+// SpectralPhaseTable::RatioMin/Max: C e^{-sigma_t,min t} (1 - F) >= B2 whatever the direction),
+// then B1 = C (1 - F) e^{-sigma_t,min t} per record once its wall distance t and Fresnel F are
+// known (before its table rows are read), then B2. Each stage with bound B below the limit so far
+// (tau at first) keeps with probability B / limit and sets limit = B; a survivor is scaled by
+// tau / limit. The probabilities telescope: a record survives with min(1, B0, B1, B2) / tau and is
+// scaled by the inverse, unbiased whatever the bounds; with B0 >= B1 >= B2 (tested) that is
+// min(1, B2 / tau) and tau / B2, the single roulette on B2 in distribution for each record. The
+// one difference: the records of one collision now share the draw at B0 (kept or dropped
+// together), which adds a covariance between them (its effect on the cotton example's error at
+// equal photons: bench/README.md, thread). The beam estimator passes its tally roulette's
+// threshold: a record then goes through both roulettes with the same tau, and their composition
+// is that roulette alone in distribution (survival (B2 / tau)(w_max tau / B2) / tau = w_max / tau,
+// weight tau / w_max); only the work of the records it drops is saved. Dropped records are not
+// counted in counters.exits; counters.forced_skipped counts the collisions dropped at B0. Whatever
+// uses the weights (R, T, A, the cross-section) then sees unbiased, slightly noisier values.
+// Tested: tests/thread/forced_roulette_test.cpp (exit tallies with and without, bin by bin and band
+// by band within Monte Carlo error; the bounds; A against the tallied absorption).
 //
 // Per-band arithmetic: the loops over the K bands (segment ratios with an exp per band, absorption
 // tally, phase ratios, forced-exit weights) run in band_math.h's kernels, 4 bands per vector with
@@ -97,6 +110,7 @@ struct TraceCounters {
   uint64_t wall_hits = 0;               // hits of the wall from inside
   uint64_t exits = 0;                   // refractions out
   uint64_t roulette_kills = 0;
+  uint64_t forced_skipped = 0;          // collisions whose forced exits were all rouletted at once
   uint64_t step_limit = 0;              // rare: paths ended at the event cap (reported, biased)
   int max_order = 0;                    // highest scattering order that exited
   void Add(const TraceCounters& o);
@@ -210,46 +224,39 @@ class ThreadTracer::Path {
   bool Collide(const G& geom, const Vec3& q, Vec3* d, Rng& rng) {
     const size_t K = K_;
     const double* ones = t_.ones_.data();
+    // The scattering's random numbers (the first of this collision; nothing below draws before
+    // them), so that its table reads are issued now and overlap the per-band work.
+    const double u0 = rng.Uniform();
+    const CosSin phi0 = SampleAzimuth(rng);
+    t_.phase_.PrefetchGuide(hero_, u0);
     // Hero-sampled collision: segment ratios e^{-(sigma_t,k - sigma_t,h) s} and the sigma_t ratio
     // of the collision density.
     const double sum_r = t_.same_sigma_t_ ? SumR() : MulExpSum(r_, seg_c_, s_, seg_f_, K);
+    t_.phase_.PrefetchNode(hero_, u0);
     // Absorption tally: weight times (1 - albedo) at this collision.
     AddProducts(absorbed_, a_, t_.absorption_.data(), r_, 1.0 / (sum_r / static_cast<double>(K)), K);
     counters_->collisions++;
     if (order_ >= 1) counters_->collisions_after_first++;
     // Scatter: hero's phase function; MIS ratio of every band's density at that angle, and the
-    // albedo applied to a (the forced exits below use a_b albedo_b, see the file comment). The
-    // directions of the first forced exits are drawn here too (the same order of random numbers
-    // as one after the other), so that the phase table's reads of all of them overlap.
-    double u[kBatch], mu[kBatch];
-    CosSin phi[kBatch];
-    SpectralPhaseTable::Rows rows[kBatch];
-    const int first = std::min(forced_exits_, kBatch - 1);
-    for (int i = 0; i <= first; ++i) {
-      u[i] = rng.Uniform();
-      phi[i] = SampleAzimuth(rng);
-    }
-    t_.phase_.SampleRowsBatch(hero_, u, static_cast<size_t>(first + 1), mu, rows);
+    // albedo applied to a (the forced exits below use a_b albedo_b, see the file comment). Its
+    // random numbers came first, then the forced exits' (the same order as before the collision
+    // roulette: with forced_roulette = 0 the bits are unchanged).
+    SpectralPhaseTable::Rows rows0;
+    const double mu0 = t_.phase_.SampleRows(hero_, u0, &rows0);
     SumMax sm;
     if (!t_.phase_.identical()) {
-      const double ph_h = rows[0].v0[hero_] * (1 - rows[0].t) + rows[0].v1[hero_] * rows[0].t;
-      sm = CollisionUpdate(r_, a_, t_.albedo_.data(), rows[0].v0, rows[0].v1, rows[0].t, 1.0 / ph_h, K);
+      const double ph_h = rows0.v0[hero_] * (1 - rows0.t) + rows0.v1[hero_] * rows0.t;
+      sm = CollisionUpdate(r_, a_, t_.albedo_.data(), rows0.v0, rows0.v1, rows0.t, 1.0 / ph_h, K);
     } else {
       sm = CollisionUpdate(r_, a_, t_.albedo_.data(), ones, ones, 0.0, 1.0, K);
     }
-    // Forced exits from this collision (more than kBatch - 1: the rest in batches of kBatch).
-    for (int i = 1; i <= first; ++i) ForcedExit(geom, q, *d, mu[i], phi[i], rows[i], rng);
     const Vec3 d_in = *d;
-    const double mu0 = mu[0];
-    const CosSin phi0 = phi[0];
-    for (int m = first; m < forced_exits_; m += kBatch) {
-      const int nb = std::min(kBatch, forced_exits_ - m);
-      for (int i = 0; i < nb; ++i) {
-        u[i] = rng.Uniform();
-        phi[i] = SampleAzimuth(rng);
+    if (forced_exits_ > 0) {
+      if (forced_roulette_ > 0) {
+        ForcedExitsRouletted(geom, q, d_in, rng);
+      } else {
+        ForcedExits(geom, q, d_in, rng);
       }
-      t_.phase_.SampleRowsBatch(hero_, u, static_cast<size_t>(nb), mu, rows);
-      for (int i = 0; i < nb; ++i) ForcedExit(geom, q, d_in, mu[i], phi[i], rows[i], rng);
     }
     direct_ = forced_exits_ > 0;
     *d = RotateDirection(d_in, mu0, phi0.c, phi0.s);
@@ -317,23 +324,140 @@ class ThreadTracer::Path {
     return true;
   }
 
-  // One forced exit from the collision at p (incoming direction d): a direction from the hero's
-  // phase function followed straight to the wall, its refracted part tallied (file comment).
-  // With forced_roulette = tau > 0 the record is first rouletted on a bound of its largest band
-  // weight (file comment, "Forced-exit roulette"), before the per-band exps and the exit point.
-  // fmu, fphi: the direction (from the hero's phase function), rows: the table at fmu.
+  // The M forced exits of the collision at p (incoming direction d), without roulette: directions
+  // from the hero's phase function (drawn kBatch at a time, their table reads overlapped), each
+  // followed straight to the wall and its refracted part tallied (file comment).
   template <class G>
-  void ForcedExit(const G& geom, const Vec3& p, const Vec3& d, double fmu, const CosSin& fphi,
-                  const SpectralPhaseTable::Rows& rows, Rng& rng) {
+  void ForcedExits(const G& geom, const Vec3& p, const Vec3& d, Rng& rng) {
+    double u[kBatch], mu[kBatch];
+    CosSin phi[kBatch];
+    SpectralPhaseTable::Rows rows[kBatch];
+    for (int m = 0; m < forced_exits_; m += kBatch) {
+      const int nb = std::min(kBatch, forced_exits_ - m);
+      for (int i = 0; i < nb; ++i) {
+        u[i] = rng.Uniform();
+        phi[i] = SampleAzimuth(rng);
+      }
+      t_.phase_.SampleRowsBatch(hero_, u, static_cast<size_t>(nb), mu, rows);
+      for (int i = 0; i < nb; ++i) {
+        const Vec3 fd = RotateDirection(d, mu[i], phi[i].c, phi[i].s);
+        const BoundaryHit fhit = geom.Exit(p, fd);
+        if (!std::isfinite(fhit.t)) continue;
+        const double inv_eta = fhit.n_outside / geom.n_inside();
+        const double fF = FresnelDielectric(std::abs(Dot(fd, fhit.n)), inv_eta);
+        if (fF >= 1.0) continue;
+        ForcedTally(geom, p, fd, fhit, inv_eta, fF, rows[i], 0.0, rng);
+      }
+    }
+  }
+
+  // The same with the forced-exit roulette (forced_roulette = tau > 0; file comment, "Forced-exit
+  // roulette"): a chain of upper bounds B0 >= B1 >= B2 of a record's largest band weight, each
+  // known before more of its work is done, and a roulette at each on the current limit lim
+  // (initially tau): B < lim survives with probability B / lim, then lim = B; a survivor is
+  // scaled by tau / lim. B0 (one draw for the whole collision, before any direction is drawn)
+  // bounds every record of the collision, B1 a record once its wall distance and Fresnel factor
+  // are known (before its table rows are read), B2 = the record bound of the per-band weights.
+  template <class G>
+  void ForcedExitsRouletted(const G& geom, const Vec3& p, const Vec3& d, Rng& rng) {
+    const double tau = forced_roulette_;
+    const double c = ForcedBoundFactor();
+    double lim0 = tau;
+    {
+      const double b0 = c * std::exp(-t_.sigma_t_min_ * MinWallDistance(geom, p));
+      if (b0 < tau) {
+        if (!(b0 > 0) || rng.Uniform() * tau >= b0) {
+          counters_->forced_skipped++;
+          return;
+        }
+        lim0 = b0;
+      }
+    }
+    struct Kept {
+      Vec3 fd;
+      BoundaryHit hit;
+      double inv_eta, F, lim;
+      int i;
+    };
+    double u[kBatch], mu[kBatch];
+    uint32_t lo[kBatch];
+    CosSin phi[kBatch];
+    Kept kept[kBatch];
+    for (int m = 0; m < forced_exits_; m += kBatch) {
+      const int nb = std::min(kBatch, forced_exits_ - m);
+      for (int i = 0; i < nb; ++i) {
+        u[i] = rng.Uniform();
+        phi[i] = SampleAzimuth(rng);
+      }
+      t_.phase_.SampleBatch(hero_, u, static_cast<size_t>(nb), mu, lo);
+      int nk = 0;
+      for (int i = 0; i < nb; ++i) {
+        Kept& k = kept[nk];
+        k.fd = RotateDirection(d, mu[i], phi[i].c, phi[i].s);
+        k.hit = geom.Exit(p, k.fd);
+        if (!std::isfinite(k.hit.t)) continue;
+        k.inv_eta = k.hit.n_outside / geom.n_inside();
+        k.F = FresnelDielectric(std::abs(Dot(k.fd, k.hit.n)), k.inv_eta);
+        if (k.F >= 1.0) continue;
+        k.lim = lim0;
+        const double b1 = c * (1.0 - k.F) * std::exp(-t_.sigma_t_min_ * k.hit.t);
+        if (b1 < k.lim) {
+          if (!(b1 > 0) || rng.Uniform() * k.lim >= b1) continue;
+          k.lim = b1;
+        }
+        k.i = i;
+        t_.phase_.PrefetchRows(lo[i]);
+        ++nk;
+      }
+      for (int j = 0; j < nk; ++j) {
+        const Kept& k = kept[j];
+        ForcedTally(geom, p, k.fd, k.hit, k.inv_eta, k.F, t_.phase_.RowsAt(hero_, mu[k.i], lo[k.i]),
+                    k.lim, rng);
+      }
+    }
+  }
+
+  // C with C e^{-sigma_t,min t} (1 - F) >= the record bound B2 of every forced exit of this
+  // collision, whatever its direction (t its wall distance, F its Fresnel reflectance): B2 =
+  // max_k(a_k rf_k) e^{-sigma_t,min t} (1 - F) K / (M sum_j rf_j) with rf_k = r_k rho_k(mu),
+  // rho_k = p_k / p_h in [lo_k, hi_k] (SpectralPhaseTable::RatioMin/Max). For each k,
+  //   a_k rf_k / sum_j rf_j <= a_k rf_k / (rf_k + L_k) <= a_k x_k / (x_k + L_k),
+  // L_k = sum_{j != k} r_j lo_j, x_k = r_k hi_k (increasing in rf_k <= x_k); C = K / M times the
+  // largest of these, times 1 + 1e-9 against rounding (the bound is then never below B2).
+  double ForcedBoundFactor() const {
     const size_t K = K_;
-    const Vec3 fd = RotateDirection(d, fmu, fphi.c, fphi.s);
-    const BoundaryHit fhit = geom.Exit(p, fd);
+    double c;
+    if (t_.phase_.identical()) {
+      const double* ones = t_.ones_.data();
+      c = ForcedRatioBound(r_, a_, ones, ones, K);
+    } else {
+      c = ForcedRatioBound(r_, a_, t_.phase_.RatioMin(hero_), t_.phase_.RatioMax(hero_), K);
+    }
+    return c * (1.0 + 1e-9) * static_cast<double>(K) / static_cast<double>(forced_exits_);
+  }
+
+  // A lower bound on the distance from p to the wall along any direction, if the geometry has one
+  // (ThreadWall::MinDistanceToWall); 0 otherwise.
+  template <class G>
+  static double MinWallDistance(const G& geom, const Vec3& p) {
+    if constexpr (requires { geom.MinDistanceToWall(p); }) {
+      return geom.MinDistanceToWall(p);
+    } else {
+      return 0.0;
+    }
+  }
+
+  // One forced exit in direction fd from p, reaching the wall at fhit with Fresnel reflectance fF
+  // < 1: its per-band weights tallied. rows: the hero's table at the direction's mu. lim > 0: the
+  // roulette's limit so far (ForcedExitsRouletted); the record bound B2 < lim survives with
+  // probability B2 / lim and the survivor is scaled by tau / min(lim, B2). lim = 0: no roulette.
+  template <class G>
+  void ForcedTally(const G& geom, const Vec3& p, const Vec3& fd, const BoundaryHit& fhit,
+                   double inv_eta, double fF, const SpectralPhaseTable::Rows& rows, double lim,
+                   Rng& rng) {
+    const size_t K = K_;
     const double ft = fhit.t;
-    if (!std::isfinite(ft)) return;
     const Vec3& fn = fhit.n;
-    const double inv_eta = fhit.n_outside / geom.n_inside();
-    const double fF = FresnelDielectric(std::abs(Dot(fd, fn)), inv_eta);
-    if (fF >= 1.0) return;
     // rf_k = r_k p_k(mu) / p_h(mu); sm.max = max_k a_k rf_k (a already times the albedo).
     SumMax sm;
     if (!t_.phase_.identical()) {
@@ -344,13 +468,14 @@ class ThreadTracer::Path {
       sm = ForcedRatios(r_, a_, ones, ones, 0.0, 1.0, rf_, K);
     }
     double scale = (1.0 - fF) * static_cast<double>(K) / (sm.sum * forced_exits_);
-    if (forced_roulette_ > 0) {
+    if (lim > 0) {
       // w_k = a_k rf_k e^{-sigma_t,k t} scale <= max_k(a_k rf_k) e^{-sigma_t,min t} scale.
       const double bound = sm.max * std::exp(-t_.sigma_t_min_ * ft) * scale;
-      if (bound < forced_roulette_) {
-        if (!(bound > 0) || rng.Uniform() * forced_roulette_ >= bound) return;
-        scale *= forced_roulette_ / bound;
+      if (bound < lim) {
+        if (!(bound > 0) || rng.Uniform() * lim >= bound) return;
+        lim = bound;
       }
+      if (lim < forced_roulette_) scale *= forced_roulette_ / lim;
     }
     Vec3 fwo;
     if (!Refract(-fd, -fn, inv_eta, &fwo)) return;

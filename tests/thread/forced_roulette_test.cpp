@@ -1,9 +1,13 @@
-// The tracer's forced-exit roulette (ThreadTracer::Trace's forced_roulette, tracer.h): records whose
-// bound on the largest band weight is below the threshold survive with probability bound / tau,
-// scaled up by tau / bound, before their per-band work. Unbiased: the exit tallies of a run with
-// the roulette agree with a run without it, bin by bin within Monte Carlo error (independent
-// seeds), while most records are dropped. And the whole engine with the new kernels stays
-// deterministic: a cotton-like 33-band job gives the same bits on 1 and 2 threads.
+// The tracer's forced-exit roulette (ThreadTracer::Trace's forced_roulette, tracer.h): a chain of
+// upper bounds of a record's largest band weight (B0 for a whole collision before any direction is
+// drawn, B1 per record before its table rows, B2 the record bound), each rouletted on the limit so
+// far, the survivors scaled by tau / limit. Tested here: the bounds are true bounds (the phase
+// ratio bounds of SpectralPhaseTable, ForcedRatioBound, ThreadWall::MinDistanceToWall, whose
+// composition makes B0 >= B1 >= B2); unbiased: the exit tallies of a run with the roulette agree
+// with a run without it, bin by bin and band by band within Monte Carlo error (independent seeds),
+// while most records and many collisions' forced exits are dropped; R + T + A with the roulette
+// against the absorption tallied at collisions; and the whole engine stays deterministic: a
+// cotton-like 33-band job gives the same bits on 1 and 2 threads.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -12,7 +16,10 @@
 
 #include "core/base/math.h"
 #include "core/base/rng.h"
+#include "core/medium/phase.h"
 #include "core/optics/fresnel.h"
+#include "core/thread/band_math.h"
+#include "core/thread/spectral_phase.h"
 #include "core/thread/thread_job.h"
 #include "core/thread/tracer.h"
 #include "tests/thread/thread_test_util.h"
@@ -26,15 +33,19 @@ using testing::HgBand;
 // (uniform impact parameter), binned by exit position psi (12 bins), |wo.z| (3 bins) and band:
 // mean and standard error per bin over photons.
 struct Binned {
-  std::vector<double> mean, se;
+  std::vector<double> mean, se;              // per bin (psi, |wo.z|, band)
+  std::vector<double> total_mean, total_se;  // per band: all exits of a photon
   double records_per_photon = 0;
+  double max_weight = 0;                     // largest band weight of any record
+  TraceCounters counters;
 };
 
 constexpr int kPsiBins = 12, kZBins = 3;
 
 Binned TraceBinned(const ThreadTracer& tr, uint64_t seed, int photons, int forced, double tau) {
   const size_t K = tr.bands(), nb = kPsiBins * kZBins * K;
-  std::vector<double> s1(nb), s2(nb), cur(nb), scratch(6 * K), absorbed(K);
+  std::vector<double> s1(nb), s2(nb), cur(nb), scratch(6 * K), absorbed(K), t1(K), t2(K);
+  double max_weight = 0;
   TraceCounters counters;
   Rng rng(seed, 0, 0);
   const double R = tr.radius();
@@ -51,13 +62,24 @@ Binned TraceBinned(const ThreadTracer& tr, uint64_t seed, int photons, int force
                  ++records;
                  const int ip = std::min(kPsiBins - 1, static_cast<int>(psi / kTwoPi * kPsiBins));
                  const int iz = std::min(kZBins - 1, static_cast<int>(std::abs(wo.z) * kZBins));
-                 for (size_t k = 0; k < K; ++k) cur[(ip * kZBins + iz) * K + k] += w[k];
+                 double wmax = 0;
+                 for (size_t k = 0; k < K; ++k) {
+                   cur[(ip * kZBins + iz) * K + k] += w[k];
+                   wmax = std::max(wmax, w[k]);
+                 }
+                 max_weight = std::max(max_weight, wmax);
                },
                forced, tau);
     }
     for (size_t i = 0; i < nb; ++i) {
       s1[i] += cur[i];
       s2[i] += cur[i] * cur[i];
+    }
+    for (size_t k = 0; k < K; ++k) {
+      double t = 0;
+      for (size_t i = k; i < nb; i += K) t += cur[i];
+      t1[k] += t;
+      t2[k] += t * t;
     }
   }
   Binned out;
@@ -68,8 +90,24 @@ Binned TraceBinned(const ThreadTracer& tr, uint64_t seed, int photons, int force
     out.mean[i] = s1[i] / N;
     out.se[i] = std::sqrt(std::max(0.0, s2[i] / N - out.mean[i] * out.mean[i]) / (N - 1));
   }
+  for (size_t k = 0; k < K; ++k) {
+    out.total_mean.push_back(t1[k] / N);
+    out.total_se.push_back(std::sqrt(std::max(0.0, t2[k] / N - Sqr(t1[k] / N)) / (N - 1)));
+  }
   out.records_per_photon = static_cast<double>(records) / N;
+  out.max_weight = max_weight;
+  out.counters = counters;
   return out;
+}
+
+// Two-sided normal quantile: z with P(|Z| > z) = p (bisection on erfc).
+double TwoSidedZ(double p) {
+  double lo = 0, hi = 40;
+  for (int i = 0; i < 200; ++i) {
+    const double mid = 0.5 * (lo + hi);
+    (std::erfc(mid / std::sqrt(2.0)) > p ? lo : hi) = mid;
+  }
+  return 0.5 * (lo + hi);
 }
 
 TEST(ForcedExitRoulette, AgreesWithNoRouletteBinByBin) {
@@ -85,13 +123,194 @@ TEST(ForcedExitRoulette, AgreesWithNoRouletteBinByBin) {
   // The roulette is active: most records dropped (at 0.05 far more than the 80 % of the cotton case).
   EXPECT_LT(on.records_per_photon, 0.5 * off.records_per_photon)
       << on.records_per_photon << " vs " << off.records_per_photon;
+  // Most collisions far from the wall: their forced exits are rouletted at once (bound B0).
+  EXPECT_GT(on.counters.forced_skipped, on.counters.collisions / 10) << on.counters.ToString();
+  EXPECT_EQ(off.counters.forced_skipped, 0u);
+  // The honest statistic. A photon's forced exits land in many bins, so the bins' z values are
+  // correlated (the spread of their mean z^2 is several times that of independent bins; see
+  // runner_test's note): no test on the sum of the bins' z^2. Instead (1) every bin's z, each
+  // exactly standard normal in the limit whatever the correlation (per-photon totals per bin,
+  // independent runs), against the Bonferroni bound for the family (valid under any dependence),
+  // and (2) the per-band totals of all exits (one independent per-photon quantity per band), at
+  // 3.5 sigma, with enough photons that a 10 % bias would be > 4 of their sigma.
   const testing::ZSummary z = testing::Compare(on.mean, on.se, off.mean, off.se, 0.2);
   ASSERT_GT(z.n, 60) << z.ToString();
-  // mean z^2 ~ 1 +- sqrt(2 / n); |z| > 3 in at most ~1 % of the bins (plus one).
-  EXPECT_LT(z.mean_z2, 1.0 + 5.0 * std::sqrt(2.0 / z.n)) << z.ToString();
-  EXPECT_LE(z.over3, 1 + z.n / 100) << z.ToString();
-  std::printf("forced-exit roulette 0.05 vs none: %s; records/photon %.1f vs %.1f\n", z.ToString().c_str(),
-              on.records_per_photon, off.records_per_photon);
+  EXPECT_LT(z.max_abs_z, TwoSidedZ(1e-3 / z.n)) << z.ToString();
+  for (size_t k = 0; k < tr->bands(); ++k) {
+    const double s = std::hypot(on.total_se[k], off.total_se[k]);
+    EXPECT_LT(s, 0.025 * off.total_mean[k]) << k;
+    EXPECT_LT(std::abs(on.total_mean[k] - off.total_mean[k]), 3.5 * s)
+        << "band " << k << ": " << on.total_mean[k] << " vs " << off.total_mean[k] << " +- " << s;
+  }
+  std::printf("forced-exit roulette 0.05 vs none: %s (Bonferroni bound %.2f); records/photon %.1f vs %.1f; "
+              "collisions with all forced exits skipped %.1f %%\n",
+              z.ToString().c_str(), TwoSidedZ(1e-3 / z.n), on.records_per_photon, off.records_per_photon,
+              100.0 * static_cast<double>(on.counters.forced_skipped) / static_cast<double>(on.counters.collisions));
+}
+
+TEST(ForcedExitRoulette, SurvivorsCarryTauWhenEveryRecordIsRouletted) {
+  // With tau above every bound (here B2 <= max_k a_k K / M < 1 = tau), every forced record goes
+  // through the whole chain B0 >= B1 >= B2 and a survivor is scaled by tau / B2, the record bound
+  // of its own weights: with one band (B2 = the weight itself) every forced survivor weighs
+  // exactly tau, with several its largest band weight is at most tau. A stage whose bound were
+  // below B2 (B0 or B1 not a bound) would leave the limit there and scale its survivors above
+  // tau. The walk's own exits: with one band they weigh at most the entry weight (< tau); with
+  // three bands (MIS weights up to K times a) the host index is 1, so that the walk's only exits
+  // are the unscattered ones (order 0: no internal reflections), and the forced ones are told
+  // apart by their order.
+  ThreadModel one;
+  one.radius_um = 40;
+  one.bands = {HgBand(550, 0.1, 0.01, 0.8)};
+  ThreadModel three;
+  three.radius_um = 40;
+  three.n_host = 1.0;
+  three.bands = {HgBand(450, 0.15, 0.03, 0.85), HgBand(550, 0.10, 0.01, 0.6), HgBand(650, 0.05, 0.001, -0.3)};
+  for (const ThreadModel* m : {&one, &three}) {
+    auto tr = ThreadTracer::Create(*m, VolumeOrder::kMultiple);
+    ASSERT_TRUE(tr.ok());
+    const double tau = 1;
+    const size_t K = tr->bands();
+    std::vector<double> scratch(6 * K), absorbed(K);
+    TraceCounters counters;
+    Rng rng(8, 0, 0);
+    double max_weight = 0;
+    int at_tau = 0, records = 0;
+    for (int p = 0; p < 3000; ++p) {
+      tr->Trace(40, 0, Vec3(-1, 0, 0), 0.95, rng, scratch.data(), absorbed.data(), &counters,
+                [&](double, const Vec3&, const double* w, int order) {
+                  if (K > 1 && order == 0) return;
+                  double wmax = 0;
+                  for (size_t k = 0; k < K; ++k) wmax = std::max(wmax, w[k]);
+                  max_weight = std::max(max_weight, wmax);
+                  at_tau += std::abs(wmax - tau) <= 1e-9 * tau;
+                  ++records;
+                },
+                4, tau);
+    }
+    EXPECT_GT(counters.forced_skipped, 0u) << counters.ToString();
+    EXPECT_LE(max_weight, tau * (1 + 1e-9)) << K;
+    EXPECT_GT(records, 300);
+    if (K == 1) {
+      EXPECT_GT(at_tau, records / 2) << at_tau << " of " << records;
+    }
+  }
+}
+
+TEST(ForcedExitRoulette, PhaseRatioBoundsHoldAtEveryDirectionAndAreAttained) {
+  // RatioMin/Max (h)[k] bound p_k / p_h over all mu: at the nodes (where they are attained) and
+  // between them (the interpolants' ratio is monotone on each interval), for peaked, backward and
+  // isotropic (null) bands.
+  std::vector<std::shared_ptr<const PhaseFunction>> phases = {
+      std::make_shared<HenyeyGreensteinPhase>(0.95), std::make_shared<HenyeyGreensteinPhase>(0.5),
+      std::make_shared<HenyeyGreensteinPhase>(-0.2), nullptr};
+  auto t = SpectralPhaseTable::Build(phases, 256);
+  ASSERT_TRUE(t.ok());
+  const size_t K = phases.size();
+  Rng rng(3, 0, 0);
+  std::vector<double> v(K), seen_lo(K * K, HUGE_VAL), seen_hi(K * K, 0);
+  for (int i = 0; i < 200000; ++i) {
+    const double mu = i < 1000 ? -1.0 + 2.0 * i / 999.0 : 2 * rng.Uniform() - 1;
+    t->EvalAll(mu, v.data());
+    for (size_t h = 0; h < K; ++h) {
+      for (size_t k = 0; k < K; ++k) {
+        const double q = v[k] / v[h];
+        ASSERT_GE(q, t->RatioMin(h)[k] * (1 - 1e-12)) << h << " " << k << " " << mu;
+        ASSERT_LE(q, t->RatioMax(h)[k] * (1 + 1e-12)) << h << " " << k << " " << mu;
+        seen_lo[h * K + k] = std::min(seen_lo[h * K + k], q);
+        seen_hi[h * K + k] = std::max(seen_hi[h * K + k], q);
+      }
+    }
+  }
+  for (size_t h = 0; h < K; ++h) {
+    EXPECT_EQ(t->RatioMin(h)[h], 1.0);
+    EXPECT_EQ(t->RatioMax(h)[h], 1.0);
+    for (size_t k = 0; k < K; ++k) {  // attained at mu = +-1, which the scan includes
+      EXPECT_NEAR(seen_lo[h * K + k] / t->RatioMin(h)[k], 1.0, 1e-9) << h << " " << k;
+      EXPECT_NEAR(seen_hi[h * K + k] / t->RatioMax(h)[k], 1.0, 1e-9) << h << " " << k;
+    }
+  }
+}
+
+TEST(ForcedExitRoulette, ForcedRatioBoundHoldsForEveryRatio) {
+  // max_i(a_i r_i rho_i) / sum_j r_j rho_j <= ForcedRatioBound(r, a, lo, hi) for any rho_i in
+  // [lo_i, hi_i] (random and extreme corners), and the bound is at most max a_i; an infinite hi
+  // makes that band's term a_i.
+  Rng rng(4, 0, 0);
+  for (int trial = 0; trial < 2000; ++trial) {
+    const size_t K = 1 + rng.UniformInt(40);
+    std::vector<double> r(K), a(K), lo(K), hi(K), rho(K);
+    for (size_t k = 0; k < K; ++k) {
+      r[k] = std::exp(8 * rng.Uniform() - 4);
+      a[k] = rng.Uniform();
+      lo[k] = rng.Uniform() < 0.1 ? 0.0 : std::exp(-3 * rng.Uniform());
+      hi[k] = rng.Uniform() < 0.02 ? HUGE_VAL : lo[k] * std::exp(4 * rng.Uniform());
+    }
+    const double bound = ForcedRatioBound(r.data(), a.data(), lo.data(), hi.data(), K);
+    double amax = 0;
+    for (double x : a) amax = std::max(amax, x);
+    ASSERT_LE(bound, amax * (1 + 1e-12));
+    for (int s = 0; s < 50; ++s) {
+      for (size_t k = 0; k < K; ++k) {
+        const double top = std::isinf(hi[k]) ? lo[k] + 1e6 : hi[k];
+        const double u = rng.Uniform();
+        rho[k] = s < 10 ? (u < 0.5 ? lo[k] : top) : lo[k] + u * (top - lo[k]);
+      }
+      double mx = 0, sum = 0;
+      for (size_t k = 0; k < K; ++k) {
+        mx = std::max(mx, a[k] * r[k] * rho[k]);
+        sum += r[k] * rho[k];
+      }
+      if (sum > 0) {
+        ASSERT_LE(mx / sum, bound * (1 + 1e-12)) << trial << " " << s;
+      }
+    }
+  }
+}
+
+TEST(ForcedExitRoulette, MinDistanceToWallIsBelowEveryWallDistance) {
+  // ThreadWall::MinDistanceToWall(q) <= Exit(q, d).t for every direction (points anywhere inside,
+  // also within rounding of the wall), and close to it along the outward radius.
+  const double R = 100;
+  const ThreadWall wall(R, 1.557);
+  Rng rng(5, 0, 0);
+  for (int i = 0; i < 200000; ++i) {
+    const double rad = R * (i % 4 == 0 ? 1 - std::exp(-30 * rng.Uniform()) : std::sqrt(rng.Uniform()));
+    const double ang = kTwoPi * rng.Uniform();
+    const Vec3 q(rad * std::cos(ang), rad * std::sin(ang), 0);
+    const double z = 2 * rng.Uniform() - 1, ph = kTwoPi * rng.Uniform(), sz = std::sqrt(1 - z * z);
+    const Vec3 d(sz * std::cos(ph), sz * std::sin(ph), z);
+    const double dmin = wall.MinDistanceToWall(q);
+    ASSERT_GE(dmin, 0.0);
+    ASSERT_LE(dmin, wall.Exit(q, d).t) << rad << " " << z;
+    ASSERT_LE(dmin, wall.Exit(q, Normalize(Vec3(q.x, q.y, 0))).t);
+    if (rad < 0.99 * R) {
+      ASSERT_NEAR(dmin, wall.Exit(q, Normalize(Vec3(q.x, q.y, 0))).t, 1e-9 * R);
+    }
+  }
+}
+
+TEST(ForcedExitRoulette, AbsorptionBookkeepingAgreesWithTheTallyWithTheRoulette) {
+  // With forced exits and a coarse roulette, R + T + A = 1 by bookkeeping (A = 1 - R - T), and
+  // that A agrees with the absorption tallied at collisions (an independent estimate) within 4
+  // sigma per row: the survivors' scaled weights keep R and T unbiased.
+  ThreadJob job;
+  job.model.radius_um = 40;
+  job.model.bands = {HgBand(450, 0.12, 0.03, 0.85), HgBand(650, 0.06, 0.004, 0.4)};
+  job.grid = BrdfGrid::ThreadGrid(3, 6);
+  job.effects.surface = false;
+  job.forced_exits = 8;
+  job.tally_roulette = 0.05;
+  job.accuracy.photons = 40000;
+  job.seed = 11;
+  auto r = RunThreadJob(job);
+  ASSERT_TRUE(r.ok()) << r.status().ToString();
+  EXPECT_GT(r->counters.forced_skipped, 0u) << r->counters.ToString();
+  for (const FractionRow& f : r->fractions) {
+    EXPECT_NEAR(f.reflected + f.transmitted + f.absorbed, 1.0, 1e-12);
+    const double s = std::hypot(f.absorbed_se, f.absorbed_tallied_se);
+    ASSERT_GT(s, 0.0);
+    EXPECT_LT(std::abs(f.absorbed - f.absorbed_tallied), 4 * s) << f.alpha_lo_deg << " " << f.wavelength_nm;
+  }
 }
 
 TEST(ForcedExitRoulette, ZeroThresholdIsTheOldPath) {

@@ -1,11 +1,14 @@
 // SpectralPhaseTable's guide tables only narrow its searches: sampling still inverts the table's
 // CDF (checked against Henyey-Greenstein's closed-form inverse, at and around every guide point)
 // and evaluation still interpolates between the right nodes.
+#include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <memory>
 
 #include <gtest/gtest.h>
 
+#include "core/base/rng.h"
 #include "core/medium/phase.h"
 #include "core/thread/spectral_phase.h"
 
@@ -81,6 +84,41 @@ TEST(SpectralPhaseGuide, SampleRowsGivesTheSampleAndEvalAllBitForBit) {
         ASSERT_EQ(rows.v0[k] * (1 - rows.t) + rows.v1[k] * rows.t, out[k]) << b << " " << u << " " << k;
         ASSERT_EQ(loc.v0[k] * (1 - loc.t) + loc.v1[k] * loc.t, out[k]);
       }
+    }
+  }
+}
+
+TEST(SpectralPhaseGuide, SampleBatchAndRowsAtGiveSampleRowsBitForBit) {
+  // The tracer's rouletted forced exits sample first (SampleBatch: mu and its interval) and read
+  // the rows only for survivors (RowsAt): the same mu and rows as SampleRows, bit for bit, for
+  // batches of every size up to 16 (at and around the guide points and at random u).
+  std::vector<std::shared_ptr<const PhaseFunction>> phases = {std::make_shared<HenyeyGreensteinPhase>(0.95),
+                                                             std::make_shared<HenyeyGreensteinPhase>(-0.2)};
+  auto t = SpectralPhaseTable::Build(phases);
+  ASSERT_TRUE(t.ok());
+  std::vector<double> us;
+  for (int j = 0; j <= 4096; ++j) {
+    const double u = j / 4096.0;
+    for (double v : {u, std::nextafter(u, -1.0), std::nextafter(u, 2.0), u + 0.37 / 4096.0})
+      if (v >= 0 && v < 1) us.push_back(v);
+  }
+  Rng rng(2, 0, 0);
+  for (int i = 0; i < 20000; ++i) us.push_back(rng.Uniform());
+  for (size_t b = 0; b < phases.size(); ++b) {
+    for (size_t at = 0; at < us.size();) {
+      const size_t count = std::min<size_t>(1 + at % 16, us.size() - at);
+      double mu[16];
+      uint32_t lo[16];
+      t->SampleBatch(b, &us[at], count, mu, lo);
+      for (size_t i = 0; i < count; ++i) {
+        SpectralPhaseTable::Rows want;
+        ASSERT_EQ(mu[i], t->SampleRows(b, us[at + i], &want)) << us[at + i];
+        const SpectralPhaseTable::Rows got = t->RowsAt(b, mu[i], lo[i]);
+        ASSERT_EQ(got.v0, want.v0);
+        ASSERT_EQ(got.v1, want.v1);
+        ASSERT_EQ(got.t, want.t);
+      }
+      at += count;
     }
   }
 }
