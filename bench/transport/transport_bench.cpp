@@ -1,9 +1,10 @@
 // Interaction events per second on the van de Hulst slab used in the MCML manual
 // (Wang, Jacques & Zheng 1995: n = 1, mua = 10, mus = 90, g = 0.75, d = 0.02), for
 //  * our engine (the one walk step of core/transport/walk.h, the step the thread engine runs too,
-//    with the one-band path, stepped two photons at a time by WalkPair (walk_pair.h) as
-//    `weft slab` runs it): weighted mode (implicit capture + Russian roulette, as MCML) and
-//    analog mode,
+//    with the one-band path, stepped four photons at a time by WalkX4 (walk_x4.h: the common
+//    step in AVX2 vectors, the same bits) as `weft slab` runs it): weighted mode (implicit
+//    capture + Russian roulette, as MCML) and analog mode; BM_TracerPortable forces the 4-lane
+//    walk's baseline x86-64 (SSE2) build, what a CPU without AVX2 runs,
 //  * a plain MCML-style loop written here as the peer: weighted with roulette (threshold 1e-4,
 //    survival 1/10), step -log(U)/mut, HG by MCML's formula, direction update by MCML's
 //    formula with trigonometric azimuth (cos, sqrt), one photon at a time. Same Rng.
@@ -48,6 +49,21 @@ void BM_Tracer(benchmark::State& state) {
   state.SetLabel(state.range(0) ? "analog" : "weighted");
 }
 BENCHMARK(BM_Tracer)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->MinTime(1.0);
+
+void BM_TracerPortable(benchmark::State& state) {
+  const SlabSpec spec = VanDeHulst(TransportMode::kWeighted);
+  uint64_t batch = 0, events = 0;
+  for (auto _ : state) {
+    SlabTally tally;
+    Rng rng(7, 0, batch++);
+    slab_internal::RunSlabBatchIsa(spec, 100000, rng, &tally, slab_internal::Isa::kPortable);
+    events += tally.counters.events;
+    benchmark::DoNotOptimize(tally.r_diffuse.sum);
+  }
+  state.counters["events_per_s"] = benchmark::Counter(static_cast<double>(events),
+                                                      benchmark::Counter::kIsRate);
+}
+BENCHMARK(BM_TracerPortable)->Unit(benchmark::kMillisecond)->MinTime(1.0);
 
 // Long histories: semi-infinite, mua = 1, mus = 99, g = 0.75 (~180 events per photon), so the
 // per-event cost shows without the per-photon launch/exit/tally cost of the thin slab.

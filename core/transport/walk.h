@@ -1,9 +1,12 @@
 // The photon walk: the one transport step of the project, WalkStep<G, Path>. The thread engine
 // (thread::ThreadTracer, core/thread/tracer.h) and Tracer (tracer.h) run it through Walk (one
-// photon until it ends); `weft slab` (slab_experiment.cpp) through WalkPair (walk_pair.h: two
-// photons' steps interleaved). What differs is the geometry G (the boundary: slab.h, cylinder.h,
-// core/thread/cylinder.h) and the Path, the per-photon weight bookkeeping (one band, analog or
-// weighted; or K bands with spectral MIS).
+// photon until it ends); `weft slab` (slab_experiment.cpp) through WalkX4 (walk_x4.h: four
+// photons at once, the common step - a collision that scatters - re-expressed in 4-wide vector
+// code with the same operations, every other step WalkStep or its wall part CrossWall per lane;
+// tests/transport/walk_x4_test.cpp checks the same bits photon by photon against Walk). What
+// differs is the geometry G (the boundary: slab.h, cylinder.h, core/thread/cylinder.h) and the
+// Path, the per-photon weight bookkeeping (one band, analog or weighted; or K bands with spectral
+// MIS).
 //
 // One iteration (a "step"):
 //  1. free path s = path.FreePath(rng) (Exp(1) / sigma_t from the ziggurat, exponential.h; +inf
@@ -46,6 +49,10 @@
 
 namespace weft {
 
+template <TransportGeometry G, class Path>
+[[gnu::always_inline]] inline bool CrossWall(const G& geom, Path& path, Vec3& p, Vec3& d,
+                                             const BoundaryHit& hit, Rng& rng);  // below
+
 // One step of the walk (items 1-3 above, without the step cap): returns false when the photon
 // ended (path.Collide or path.OnReflect returned false, it exited, or it is lost). Walk() and
 // the interleaved pair driver (walk_pair.h) both run exactly this, so a photon's draws and
@@ -73,7 +80,15 @@ template <TransportGeometry G, class Path>
     path.End(Fate::kLost);
     return false;
   }
-  // At the wall.
+  return CrossWall(geom, path, p, d, hit, rng);
+}
+
+// Item 3 of the step: the photon at p heading d reaches the wall hit (hit.t < inf, no collision
+// before it): exit or reflection. Returns false when the photon ended. WalkStep's end, and the
+// 4-lane slab walk's (walk_x4.h) for its lanes at a wall.
+template <TransportGeometry G, class Path>
+[[gnu::always_inline]] inline bool CrossWall(const G& geom, Path& path, Vec3& p, Vec3& d,
+                                             const BoundaryHit& hit, Rng& rng) {
   p = geom.Snap(p + d * hit.t, hit);
   path.OnWall(hit.t);
   const double n_in = geom.n_inside();

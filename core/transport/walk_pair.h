@@ -5,7 +5,8 @@
 // arithmetic of each photon are exactly Walk's: only the order in which the two histories' steps
 // run is interleaved, and each lane draws from its own generator.
 //
-// A Lane is a type with these members (inlined; see SlabLane in slab_experiment.cpp):
+// A Lane is a type with these members (inlined; see SlabLane in slab_experiment.cpp). StepLane
+// is also the scalar step of the 4-lane slab walk (walk_x4.h), which `weft slab` runs.
 //   Path path;          the walk's path (walk.h) of the lane's current photon
 //   Vec3& pos(), dir(); its position and direction (the walk updates them in place)
 //   int64_t steps;      steps of the current photon so far (Start sets it to 0)

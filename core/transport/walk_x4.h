@@ -11,15 +11,16 @@
 //    sum and w -= that; analog, the absorption coin (one draw) against the albedo;
 //  * the scattering: one draw, InlineHgPhase's cos theta, AzimuthFromBits (table gathers),
 //    RotateDirection (copysign, one division, one square root).
-// A lane's result is kept (committed) only if its step was that common one: the fast
-// ziggurat path, a collision, no roulette (weighted: the weight stays >= the threshold), not
-// absorbed (analog), below the scattering cap and the step cap. Otherwise the lane's state is
-// left as it was before the step and the step runs in scalar code by StepLane (walk_pair.h), i.e.
-// WalkStep with the lane's own path and generator: wall hits (exits, Fresnel, refraction, total
-// internal reflection), the ziggurat's slow path and tail, roulette, analog absorption, the caps,
-// the end of a history (Finish) and the lane's next photon (Start, the refill). A lane whose
-// photon ended takes the next one of its own sequence at once, so all four lanes stay busy until
-// their sequences run out.
+// A lane's result is kept only if its step was that common one: the fast ziggurat path, a
+// collision, no roulette (weighted: the weight stays >= the threshold), not absorbed (analog),
+// below the scattering cap and the step cap. A lane whose free path (fast path) reaches a wall
+// is finished in scalar code by the walk's own CrossWall (walk.h: matched-index exit, Fresnel
+// reflection or refraction, total internal reflection) from its state before the step, its
+// generator advanced by the one draw; when the photon ended it is tallied (Finish) and the
+// lane's next photon starts (Start, the refill) at once, so all four lanes stay busy until their
+// sequences run out. Every other step (the ziggurat's slow path and tail, roulette, analog
+// absorption, the caps) runs from the lane's state before the step by StepLane (walk_pair.h),
+// i.e. WalkStep itself, with the lane's own path and generator.
 //
 // Same bits: the vector code does the same IEEE operations (+, -, *, /, sqrt, compares, selects)
 // in the same order on the same values as the scalar code, in every lane (the build has
@@ -73,10 +74,13 @@ typedef uint64_t U4 __attribute__((vector_size(32)));
 
 [[gnu::always_inline]] inline D4 Splat(double x) { return D4{x, x, x, x}; }
 [[gnu::always_inline]] inline I4 SplatI(int64_t x) { return I4{x, x, x, x}; }
-// Bit i set iff lane i of the mask is set.
-[[gnu::always_inline]] inline unsigned Bits(const I4& m) {
-  return static_cast<unsigned>((m[0] != 0) | (m[1] != 0) << 1 | (m[2] != 0) << 2 |
-                               (m[3] != 0) << 3);
+// Bit i set iff lane i of mask a is set, bit 4 + i iff lane i of b is: per-lane shifts and one
+// horizontal OR (extracting four flags one by one costs several times more).
+[[gnu::always_inline]] inline unsigned Bits(const I4& a, const I4& b) {
+  const U4 v = (std::bit_cast<U4>(a) >> 63) << U4{0, 1, 2, 3} |
+               (std::bit_cast<U4>(b) >> 63) << U4{4, 5, 6, 7};
+  const U4 h = v | __builtin_shufflevector(v, v, 2, 3, 0, 1);
+  return static_cast<unsigned>(h[0] | h[1]);
 }
 
 // Exact conversions of unsigned integers to double (AVX2 has no 64-bit integer conversion): a
@@ -191,12 +195,11 @@ template <class Lane>
   State st;
   unsigned live = 0;
   I4 live4 = SplatI(0);
-  for (int i = 0; i < 4; ++i) {
+  for (int i = 0; i < 4; ++i) {  // (a lane's generator goes back to rngs[i] when it ends)
     if (lanes[i]->Start(rngs[i])) live |= 1u << i, live4[i] = -1;
     st.Put(i, *lanes[i], rngs[i]);
   }
   while (live) {
-    unsigned scalar = live;  // the lanes whose step runs in scalar code
     if (vector_steps) {
       const D4 px = st.px, py = st.py, pz = st.pz, dx = st.dx, dy = st.dy, dz = st.dz;
       const D4 w = st.w, ab = st.absorbed;
@@ -207,7 +210,7 @@ template <class Lane>
       const U4 b1 = Next(r);
       const U4 layer = b1 & 0xffull;
       const D4 u = Below53ToDouble(b1 >> 11) * Splat(0x1.0p-53);
-      I4 ok = u < Gather(zt.ratio, layer);
+      const I4 fast = u < Gather(zt.ratio, layer);
       const D4 s = u * Gather(zt.x, layer) * inv_sigma_t;
       const D4 qx = px + dx * s, qy = py + dy * s, qz = pz + dz * s;
       const I4 inside = (s < inf) & (qz <= zero) & (qz >= bottom);
@@ -215,8 +218,8 @@ template <class Lane>
       D4 t = (plane - pz) / dz;
       t = Select(t < zero, zero, t);
       t = Select(dz != zero, t, inf);
-      ok &= inside | (s < t);
-      ok &= live4 & (steps < step_cap) & (n_scatter < max_scatterings);
+      const I4 collides = inside | (s < t);
+      I4 ok = fast & collides & live4 & (steps < step_cap) & (n_scatter < max_scatterings);
       // The collision (SingleBandPath::Collide).
       D4 w_new = w, ab_new = ab;
       if (analog) {
@@ -260,34 +263,53 @@ template <class Lane>
       const D4 c = sin_theta * cos_phi, ss = sin_theta * sin_phi;
       const D4 ndx = sx * c + tx * ss + dx * mu, ndy = sy * c + ty * ss + dy * mu,
                ndz = sz * c + tz * ss + dz * mu;
-      // Commit the lanes whose step was this one.
-      st.px = Select(ok, qx, px);
-      st.py = Select(ok, qy, py);
-      st.pz = Select(ok, qz, pz);
-      st.dx = Select(ok, ndx, dx);
-      st.dy = Select(ok, ndy, dy);
-      st.dz = Select(ok, ndz, dz);
-      st.w = Select(ok, w_new, w);
-      st.absorbed = Select(ok, ab_new, ab);
-      st.n_scatter = n_scatter - ok;  // ok is -1 where set
-      st.steps = steps - ok;
-      st.s0 = Select(ok, r.s0, r0.s0);
-      st.s1 = Select(ok, r.s1, r0.s1);
-      st.s2 = Select(ok, r.s2, r0.s2);
-      st.s3 = Select(ok, r.s3, r0.s3);
-      scalar = live & ~Bits(ok);
-    }
-    // The other steps: WalkStep per lane (StepLane: also the end of a history and the refill).
-    while (scalar) {
-      const int i = __builtin_ctz(scalar);
-      scalar &= scalar - 1;
-      Lane& lane = *lanes[i];
-      Rng rng = st.Get(i, lane);
-      if (!StepLane(geom, lane, rng, max_steps)) live &= ~(1u << i), live4[i] = 0;
-      st.Put(i, lane, rng);
+      // The lanes at a wall: the free path (the fast ziggurat path) ends beyond it.
+      const I4 wall = fast & ~collides & (t < inf) & live4 & (steps < step_cap);
+      // Keep every lane's new state; the lanes whose step was not the common one are put back
+      // from `pre` and stepped in scalar code below.
+      const State pre{px, py, pz, dx, dy, dz, w, ab, n_scatter, steps, r0.s0, r0.s1, r0.s2, r0.s3};
+      st = State{qx, qy, qz, ndx, ndy, ndz, w_new, ab_new, n_scatter + 1, steps + 1,
+                 r.s0, r.s1, r.s2, r.s3};
+      const unsigned bits = Bits(ok, wall);
+      unsigned at_wall = bits >> 4;
+      unsigned scalar = live & ~(bits & 15u) & ~at_wall;
+      // At a wall: exit (matched index, refraction) or reflection, per lane by the walk's
+      // CrossWall (walk.h); an ended photon is tallied and the lane's next one starts.
+      while (at_wall) {
+        const int i = __builtin_ctz(at_wall);
+        at_wall &= at_wall - 1;
+        Lane& lane = *lanes[i];
+        Rng rng = pre.Get(i, lane);
+        rng.NextU64();  // the step's free-path draw (one: the fast path)
+        const BoundaryHit hit = geom.Exit(lane.ph.p, lane.ph.d);
+        if (CrossWall(geom, lane.path, lane.ph.p, lane.ph.d, hit, rng)) {
+          ++lane.steps;
+        } else {
+          lane.Finish();
+          if (!lane.Start(rng)) live &= ~(1u << i), live4[i] = 0, rngs[i] = rng;
+        }
+        st.Put(i, lane, rng);
+      }
+      // The other steps: WalkStep per lane (StepLane: also the end of a history and the
+      // refill).
+      while (scalar) {
+        const int i = __builtin_ctz(scalar);
+        scalar &= scalar - 1;
+        Lane& lane = *lanes[i];
+        Rng rng = pre.Get(i, lane);
+        if (!StepLane(geom, lane, rng, max_steps)) live &= ~(1u << i), live4[i] = 0, rngs[i] = rng;
+        st.Put(i, lane, rng);
+      }
+    } else {
+      for (int i = 0; i < 4; ++i) {  // no vector steps (a clear medium): WalkStep per lane
+        if (!(live >> i & 1)) continue;
+        Lane& lane = *lanes[i];
+        Rng rng = st.Get(i, lane);
+        if (!StepLane(geom, lane, rng, max_steps)) live &= ~(1u << i), live4[i] = 0, rngs[i] = rng;
+        st.Put(i, lane, rng);
+      }
     }
   }
-  for (int i = 0; i < 4; ++i) rngs[i] = st.GetRng(i);
 }
 
 }  // namespace weft
