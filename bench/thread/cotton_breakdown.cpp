@@ -4,7 +4,8 @@
 // theta_in, theta_out and band: each row's share of the error^2 numerator and of the energy.
 //
 //   cotton_breakdown [--photons N] [--threads T] [--forced M] [--spec FILE] [--no-fold] [--weights]
-//                    [--tally-roulette T]
+//                    [--tally-roulette T] [--plain] [--seed S]
+// --plain: the beam estimator's plain sampling (ThreadJob::beam_importance = false), for before/after.
 #include <chrono>
 #include <cmath>
 #include <cstdint>
@@ -90,8 +91,9 @@ int main(int argc, char** argv) {
   std::string spec_path = std::string(WEFT_SOURCE_DIR) + "/examples/cotton-thread.json";
   long long photons = 200000;
   int threads = 2, forced = -1;
-  bool fold = true, weights = false;
+  bool fold = true, weights = false, plain = false;
   double roulette = -1;
+  long long seed = -1;
   for (int i = 1; i < argc; ++i) {
     auto next = [&]() -> const char* {
       if (i + 1 >= argc) {
@@ -106,6 +108,8 @@ int main(int argc, char** argv) {
     else if (!std::strcmp(argv[i], "--spec")) spec_path = next();
     else if (!std::strcmp(argv[i], "--no-fold")) fold = false;
     else if (!std::strcmp(argv[i], "--weights")) weights = true;
+    else if (!std::strcmp(argv[i], "--plain")) plain = true;
+    else if (!std::strcmp(argv[i], "--seed")) seed = std::atoll(next());
     else if (!std::strcmp(argv[i], "--tally-roulette")) roulette = std::atof(next());
     else {
       std::fprintf(stderr, "unknown argument %s\n", argv[i]);
@@ -129,6 +133,8 @@ int main(int argc, char** argv) {
   job.threads = threads;
   job.accuracy.photons = static_cast<uint64_t>(photons);
   job.fold_symmetries = fold;
+  job.beam_importance = !plain;
+  if (seed >= 0) job.seed = static_cast<uint64_t>(seed);
   if (forced >= 0) job.forced_exits = forced;
   if (roulette >= 0) job.tally_roulette = roulette;
   if (weights) {
@@ -148,8 +154,23 @@ int main(int argc, char** argv) {
   const size_t K = r->bands(), nti = g.theta_in.bins(), npi = g.phi_in.bins(), nto = g.theta_out.bins(),
                npo = g.phi_out.bins();
   std::vector<double> n_ti(nti), d_ti(nti), n_to(nto), d_to(nto), n_b(K), d_b(K), n_a(9), d_a(9);
-  double num = 0, den = 0;
+  double num = 0, den = 0, num_sa = 0, den_sa = 0;  // _sa: each cell also weighted by Omega_in
   size_t nonzero = 0;
+  // Records (photon, cell) of a cell's orbit under the folding (cell_tallies: canonical cells only);
+  // the error^2 by decade of that count shows how much of it comes from cells with few records,
+  // whose error estimates are still pre-asymptotic.
+  auto image = [](size_t j, size_t n, int m) {
+    return m == 1 ? n - 1 - j : m == 2 ? (n / 2 + n - 1 - j) % n : m == 3 ? (j + n / 2) % n : j;
+  };
+  auto orbit_records = [&](size_t ti, size_t pi, size_t to, size_t po) {
+    uint64_t n = 0;
+    for (int m = 0; m < (fold ? 4 : 1); ++m) {
+      const size_t c = ((ti * npi + image(pi, npi, m)) * nto + to) * npo + image(po, npo, m);
+      if (c < r->cell_tallies.size()) n += r->cell_tallies[c];
+    }
+    return n;
+  };
+  std::vector<double> n_rec(8), d_rec(8);
   for (size_t ti = 0; ti < nti; ++ti)
     for (size_t pi = 0; pi < npi; ++pi) {
       // Inclination of the light to the axis at the incident cell's centre, folded to
@@ -158,28 +179,35 @@ int main(int argc, char** argv) {
       const double pc = 0.5 * (g.phi_in.edges()[pi] + g.phi_in.edges()[pi + 1]);
       const double al = std::acos(std::min(1.0, std::abs(std::sin(tc) * std::cos(pc)))) * 180 / weft::kPi;
       const size_t ia = std::min<size_t>(8, static_cast<size_t>(al / 10));
+      const double omega_in = (std::cos(g.theta_in.edges()[ti]) - std::cos(g.theta_in.edges()[ti + 1])) *
+                              (g.phi_in.edges()[pi + 1] - g.phi_in.edges()[pi]);
       for (size_t to = 0; to < nto; ++to)
         for (size_t po = 0; po < npo; ++po) {
           const double t0e = g.theta_out.edges()[to], t1e = g.theta_out.edges()[to + 1];
           const double dp = g.phi_out.edges()[po + 1] - g.phi_out.edges()[po];
           const double proj = 0.5 * (std::sin(t1e) * std::sin(t1e) - std::sin(t0e) * std::sin(t0e)) * dp;
           const size_t i0 = r->Index(ti, pi, to, po, 0);
+          const uint64_t recs = orbit_records(ti, pi, to, po);
+          const size_t dec = std::min<size_t>(7, recs == 0 ? 0 : static_cast<size_t>(std::log10(static_cast<double>(recs))));
           for (size_t k = 0; k < K; ++k) {
             const double f = r->volume[i0 + k], s = r->volume_se[i0 + k];
             if (!(f > 0)) continue;
             ++nonzero;
             const double a = proj * s * s / f, e = proj * f;
             num += a; den += e;
+            num_sa += omega_in * a; den_sa += omega_in * e;
             n_ti[ti] += a; d_ti[ti] += e;
             n_to[to] += a; d_to[to] += e;
             n_b[k] += a; d_b[k] += e;
             n_a[ia] += a; d_a[ia] += e;
+            n_rec[dec] += a; d_rec[dec] += e;
           }
         }
     }
-  std::printf("photons %llu  threads %d  forced_exits %d  tally_roulette %g  fold %d  wall %.1f s  cpu %.1f s\n",
+  std::printf("photons %llu  threads %d  forced_exits %d  tally_roulette %g  fold %d  importance %d  wall %.1f s  "
+              "cpu %.1f s\n",
               static_cast<unsigned long long>(r->photons_launched), threads, job.forced_exits, job.tally_roulette,
-              fold ? 1 : 0, wall, cpu);
+              fold ? 1 : 0, job.beam_importance ? 1 : 0, wall, cpu);
   std::printf("error volume %.4f  total %.4f  (recomputed %.4f)  cells*bands with f > 0: %zu of %zu\n",
               r->volume_error, r->total_error, std::sqrt(num / den), nonzero, r->volume.size());
   // FNV-1a of the volume table's and errors' bits: same hash = bit-identical tables (before/after
@@ -189,6 +217,8 @@ int main(int argc, char** argv) {
     const auto* bytes = reinterpret_cast<const unsigned char*>(v->data());
     for (size_t i = 0; i < v->size() * sizeof(double); ++i) hash = (hash ^ bytes[i]) * 1099511628211ull;
   }
+  std::printf("extra (not the metric): solid-angle-weighted error, w = f Omega_perp Omega_in / sum, %.4f\n",
+              std::sqrt(num_sa / den_sa));
   std::printf("table hash %016llx\n", static_cast<unsigned long long>(hash));
   std::printf("collisions/photon %.2f  exits/photon %.2f\n",
               static_cast<double>(r->counters.collisions) / r->photons_launched,
@@ -199,6 +229,8 @@ int main(int argc, char** argv) {
   PrintRows("by theta_in (deg, lower edge)", n_ti, d_ti, num, den, dth, "theta_in");
   PrintRows("by theta_out (deg, lower edge)", n_to, d_to, num, den, 90.0 / static_cast<double>(nto), "theta_out");
   PrintRows("by inclination alpha of the incident cell's centre (deg)", n_a, d_a, num, den, 10.0, "alpha");
+  std::printf("by records (photon, cell) of the cell's orbit: decade d = [10^d, 10^(d+1))\n");
+  PrintRows("", n_rec, d_rec, num, den, 1.0, "d");
   std::printf("by band\n  %-10s %10s %10s %10s\n", "nm", "err2 share", "energy", "rel.err");
   for (size_t k = 0; k < K; ++k)
     std::printf("  %-10.0f %9.1f%% %9.1f%% %9.1f%%\n", r->wavelengths_nm[k], 100 * n_b[k] / num, 100 * d_b[k] / den,

@@ -7,9 +7,10 @@
 // d omega_i = sin a da dpsi. One photon carries E_perp 2R L sin a / N of power; B's bin has area
 // R dpsi L; alpha has density p(a). Per photon and exit the tally X = w 2 sin^2 a / p(a) gives
 //     E[sum X 1{cell, bin}] / N = integral_cell d omega_i integral_bin f cos theta_o d omega_o,
-// so f(cell, bin) = sum X / (N Omega_cell Omega_perp,bin). We sample p(a) = (2/pi) sin^2 a
-// (restricted to the inclinations that reach the selected cells), which makes X = pi P_domain w
-// constant: every photon counts the same.
+// so f(cell, bin) = sum X / (N Omega_cell Omega_perp,bin). We sample p(a) = c(a) (2/pi) sin^2 a / P
+// (restricted to the inclinations that reach the selected cells; c = 2 in a window around 90 deg
+// that feeds the polar incident cells, 1 elsewhere, see AlphaPieces), which makes X = pi P w / c:
+// every photon of a piece counts the same. R, T, A and the cross-section weight a photon by 1 / c.
 #include <algorithm>
 #include <atomic>
 #include <cmath>
@@ -82,8 +83,37 @@ std::vector<Interval> AlphaDomain(const BrdfGrid& g, const std::vector<uint8_t>&
   return out;
 }
 
+// The inclination density (docs/thread.md, "Estimator (b)"): p(a) = c(a) (2/pi) sin^2 a / P with
+// c = kPolarGain within the polar window |a - 90 deg| < w and 1 elsewhere, w = the width of the
+// grid's first theta_in row (the inclinations that can reach the polar incident cells, theta_in <
+// w or > 180 deg - w: cos theta_in = sin a cos psi_B). Those cells have the smallest solid angles
+// and, with c = 1, the largest relative errors; measured on the cotton example (bench/README.md).
+constexpr double kPolarGain = 2.0;
+struct AlphaPiece {
+  double lo, hi;  // inclination interval
+  double c;       // density gain
+};
+// The domain's intervals cut at 90 deg -+ w, those within the window with the gain (w <= 0 or
+// gain 1: the intervals unchanged).
+std::vector<AlphaPiece> AlphaPieces(const std::vector<Interval>& domain, double w, double gain) {
+  const bool cut = w > 0 && gain != 1.0;
+  const double cuts[4] = {0.0, std::max(0.0, 0.5 * kPi - w), std::min(kPi, 0.5 * kPi + w), kPi};
+  std::vector<AlphaPiece> out;
+  for (const Interval& iv : domain) {
+    if (!cut) {
+      out.push_back({iv.lo, iv.hi, 1.0});
+      continue;
+    }
+    for (int k = 0; k < 3; ++k) {
+      const double lo = std::max(iv.lo, cuts[k]), hi = std::min(iv.hi, cuts[k + 1]);
+      if (hi > lo) out.push_back({lo, hi, k == 1 ? gain : 1.0});
+    }
+  }
+  return out;
+}
+
 struct BeamBatch {
-  std::vector<double> frac;     // [(alpha_bin * K + band) * 9 + quantity]
+  FracSums frac;                // R, T, A sums (BeamState::frac: frac.v then frac.q)
   std::vector<uint64_t> frac_n; // photons per alpha bin
   std::vector<double> cross;    // [((ai * n_cross + ao) * K + band) * 2 + {sum, sum of squares}]
   TraceCounters counters;
@@ -261,14 +291,17 @@ StatusOr<VolumeRun> RunBeam(const ThreadJob& job, const ThreadModel& model,
     return std::min(n_cross - 1, static_cast<size_t>(std::max(0.0, incl) / kPi * n_cross));
   };
 
-  const std::vector<Interval> domain = AlphaDomain(g, selected, fold);
-  std::vector<double> cum;  // cumulative probability of the domain's intervals
-  double p_dom = 0;
-  for (const Interval& iv : domain) {
-    p_dom += AlphaCdf(iv.hi) - AlphaCdf(iv.lo);
+  // The inclination density: pieces of the domain with their gains c (AlphaPieces).
+  const double polar_width = g.theta_in.edges()[1] - g.theta_in.edges()[0];
+  const std::vector<AlphaPiece> pieces = AlphaPieces(AlphaDomain(g, selected, fold), polar_width,
+                                                     job.beam_importance ? kPolarGain : 1.0);
+  std::vector<double> cum;  // cumulative probability of the pieces
+  double p_dom = 0;         // P: the normaliser of c sin^2 over the domain
+  for (const AlphaPiece& pc : pieces) {
+    p_dom += pc.c * (AlphaCdf(pc.hi) - AlphaCdf(pc.lo));
     cum.push_back(p_dom);
   }
-  const double X = kPi * p_dom;  // tally per photon weight (see the file comment)
+  const double X = kPi * p_dom;  // tally per photon weight (see the file comment) for c = 1
 
   const int S = std::max(1, job.strata);
   const uint64_t per_batch = static_cast<uint64_t>(job.photons_per_batch);
@@ -336,7 +369,7 @@ StatusOr<VolumeRun> RunBeam(const ThreadJob& job, const ThreadModel& model,
   const ThreadWall wall(tracer.radius(), tracer.n_host());
   auto work = [&](int task, uint64_t round, int worker) {
     BeamBatch out;
-    out.frac.assign(n_alpha * K * 9, 0.0);
+    out.frac.Resize(n_alpha, K);
     out.frac_n.assign(n_alpha, 0);
     out.cross.assign(n_cross * n_cross * K * 2, 0.0);
     long long *t1 = S1.data(), *t2 = S2.data();
@@ -366,13 +399,18 @@ StatusOr<VolumeRun> RunBeam(const ThreadJob& job, const ThreadModel& model,
       // Inclination: stratum `task` of the domain's probability.
       const double u = (task + rng.Uniform()) / S * p_dom;
       size_t j = 0;
-      while (j + 1 < domain.size() && u > cum[j]) ++j;
+      while (j + 1 < pieces.size() && u > cum[j]) ++j;
+      const AlphaPiece& pc = pieces[j];
       const double base = j == 0 ? 0.0 : cum[j - 1];
-      const double alpha = Clamp(InvertAlphaCdf(AlphaCdf(domain[j].lo) + (u - base), domain[j].lo, domain[j].hi),
-                                 domain[j].lo, domain[j].hi);
+      const double alpha =
+          Clamp(InvertAlphaCdf(AlphaCdf(pc.lo) + (pc.c == 1.0 ? u - base : (u - base) / pc.c), pc.lo, pc.hi), pc.lo,
+                pc.hi);
       const double sa = std::sin(alpha), ca = std::cos(alpha);
       const Vec3 wi(sa, 0.0, ca);
       const double b = R * (2.0 * rng.Uniform() - 1.0);
+      // The photon's weight v = 1 / c: the ratio of the plain density (sin^2 a / P_domain) to p(a).
+      const double v_ph = pc.c == 1.0 ? 1.0 : 1.0 / pc.c;
+      const double X_ph = X * v_ph;
       const double x0 = std::sqrt(std::max(0.0, R * R - b * b));
       const Vec3 n(x0 / R, b / R, 0.0);
       const double cos_i = Dot(wi, n);
@@ -424,7 +462,7 @@ StatusOr<VolumeRun> RunBeam(const ThreadJob& job, const ThreadModel& model,
                                                  static_cast<size_t>(bo.t), static_cast<size_t>(bo.p));
                          if (!cell_selected[c]) return;
                          rec_cell.push_back(static_cast<uint32_t>(c));
-                         const double xb = X * boost;
+                         const double xb = X_ph * boost;
                          const size_t at = rec_w.size();
                          rec_w.resize(at + K);
                          for (size_t bnd = 0; bnd < K; ++bnd) rec_w[at + bnd] = xb * w[bnd];
@@ -468,20 +506,15 @@ StatusOr<VolumeRun> RunBeam(const ThreadJob& job, const ThreadModel& model,
         double* q = &out.cross[(ai * n_cross + ao) * K * 2];
         double* v = &pcross[ao * K];
         for (size_t bnd = 0; bnd < K; ++bnd) {
-          q[2 * bnd] += v[bnd];
-          q[2 * bnd + 1] += v[bnd] * v[bnd];
+          const double x = v_ph * v[bnd];
+          q[2 * bnd] += x;
+          q[2 * bnd + 1] += x * x;
           v[bnd] = 0;
         }
       }
-      // Fractions of this photon's power.
+      // Fractions of this photon's power: weighted means (weight v, ratio estimators: R + T + A = 1).
       out.frac_n[ab]++;
-      for (size_t bnd = 0; bnd < K; ++bnd) {
-        const double r = F + pr[bnd], t = pt[bnd];
-        const double a = 1.0 - r - t, at = absorbed[bnd];
-        double* q = &out.frac[(ab * K + bnd) * 9];
-        q[0] += r; q[1] += r * r; q[2] += t; q[3] += t * t; q[4] += a; q[5] += a * a;
-        q[6] += at; q[7] += at * at; q[8] += F;
-      }
+      out.frac.AddPhoton(ab, v_ph, F, pr.data(), pt.data(), absorbed.data(), K);
     }
     return out;
   };
@@ -509,7 +542,7 @@ StatusOr<VolumeRun> RunBeam(const ThreadJob& job, const ThreadModel& model,
   std::vector<double>& frac = st.frac;
   std::vector<uint64_t>& frac_n = st.frac_n;
   std::vector<double>& cross = st.cross;
-  frac.assign(n_alpha * K * 9, 0.0);
+  frac.assign(n_alpha * 3 + n_alpha * K * kFracQ * 3, 0.0);  // FracSums v, then q
   frac_n.assign(n_alpha, 0);
   cross.assign(n_cross * n_cross * K * 2, 0.0);
   uint64_t first_round = 0;
@@ -526,7 +559,8 @@ StatusOr<VolumeRun> RunBeam(const ThreadJob& job, const ThreadModel& model,
     first_round = resume->rounds;
   }
   auto merge = [&](BeamBatch&& b) {
-    for (size_t i = 0; i < frac.size(); ++i) frac[i] += b.frac[i];
+    for (size_t i = 0; i < b.frac.v.size(); ++i) frac[i] += b.frac.v[i];
+    for (size_t i = 0; i < b.frac.q.size(); ++i) frac[b.frac.v.size() + i] += b.frac.q[i];
     for (size_t i = 0; i < n_alpha; ++i) frac_n[i] += b.frac_n[i];
     for (size_t i = 0; i < cross.size(); ++i) cross[i] += b.cross[i];
     run.counters.Add(b.counters);
@@ -593,26 +627,13 @@ StatusOr<VolumeRun> RunBeam(const ThreadJob& job, const ThreadModel& model,
       run.cross_se[i] = scale * std::sqrt(std::max(0.0, s2 - s1 * s1 / N) / (N * (N - 1)));
     }
   }
-  // Fractions.
-  run.fractions.resize(n_alpha * K);
-  for (size_t ab = 0; ab < n_alpha; ++ab) {
-    for (size_t k = 0; k < K; ++k) {
-      FractionRow& fr = run.fractions[ab * K + k];
-      fr.alpha_lo_deg = 90.0 * ab / n_alpha;
-      fr.alpha_hi_deg = 90.0 * (ab + 1) / n_alpha;
-      fr.wavelength_nm = model.bands[k].wavelength_nm;
-      fr.photons = frac_n[ab];
-      const double n = static_cast<double>(frac_n[ab]);
-      if (n < 2) continue;
-      const double* q = &frac[(ab * K + k) * 9];
-      auto mean = [&](int i) { return q[i] / n; };
-      auto se = [&](int i) { return std::sqrt(std::max(0.0, q[i + 1] - q[i] * q[i] / n) / (n * (n - 1))); };
-      fr.reflected = mean(0); fr.reflected_se = se(0);
-      fr.transmitted = mean(2); fr.transmitted_se = se(2);
-      fr.absorbed = mean(4); fr.absorbed_se = se(4);
-      fr.absorbed_tallied = mean(6); fr.absorbed_tallied_se = se(6);
-      fr.reflected_specular = q[8] / n;
-    }
+  // Fractions: weighted means, se by the delta method (FracSums).
+  {
+    FracSums fs;
+    fs.Resize(n_alpha, K);
+    std::copy(frac.begin(), frac.begin() + static_cast<std::ptrdiff_t>(fs.v.size()), fs.v.begin());
+    std::copy(frac.begin() + static_cast<std::ptrdiff_t>(fs.v.size()), frac.end(), fs.q.begin());
+    run.fractions = fs.Rows(model);
   }
   return run;
 }

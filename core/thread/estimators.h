@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <atomic>
 #include <chrono>
+#include <cmath>
 #include <functional>
 #include <thread>
 #include <vector>
@@ -81,6 +82,73 @@ StatusOr<VolumeRun> RunBeam(const ThreadJob& job, const ThreadModel& model,
 StatusOr<VolumeRun> RunVsf(const ThreadJob& job, const ThreadModel& model,
                            const std::vector<uint8_t>& selected, const std::vector<uint8_t>& cells,
                            uint64_t task_offset, RunClock& clock);
+
+// R, T, A per inclination bin as weighted means over photons (both estimators; docs/thread.md,
+// "R, T, A per incident direction"): a photon of weight v adds v x, v^2 x, v^2 x^2 for each of its
+// fractions x, and (count, sum v, sum v^2) to its bin; the mean is m = sum v x / sum v (so
+// R + T + A = 1 exactly, as per photon), se^2 = n/(n-1) sum v^2 (x - m)^2 / (sum v)^2 (delta
+// method; for v = 1 the ordinary sample error). The beam's v is its importance weight (the ratio of
+// the plain density of (alpha, b) to the sampled one), the VSF's the flux of its photon's cell.
+constexpr int kFracQ = 5;  // reflected, transmitted, absorbed, absorbed tallied, specular
+struct FracSums {
+  std::vector<double> v;  // [alpha_bin * 3 + {count, sum v, sum v^2}]
+  std::vector<double> q;  // [((alpha_bin * K + band) * kFracQ + quantity) * 3 + {v x, v^2 x, v^2 x^2}]
+  void Resize(size_t n_alpha, size_t K) {
+    v.assign(n_alpha * 3, 0.0);
+    q.assign(n_alpha * K * kFracQ * 3, 0.0);
+  }
+  void Add(const FracSums& o) {
+    for (size_t i = 0; i < v.size(); ++i) v[i] += o.v[i];
+    for (size_t i = 0; i < q.size(); ++i) q[i] += o.q[i];
+  }
+  // One photon of weight v in bin ab: Fresnel reflection F at entry, volume exits pr (lit half) and
+  // pt (far half) and tallied absorption per band.
+  void AddPhoton(size_t ab, double wv, double F, const double* pr, const double* pt, const double* absorbed,
+                 size_t K) {
+    double* fv = &v[ab * 3];
+    fv[0] += 1; fv[1] += wv; fv[2] += wv * wv;
+    for (size_t b = 0; b < K; ++b) {
+      const double r = F + pr[b], t = pt[b];
+      const double x[kFracQ] = {r, t, 1.0 - r - t, absorbed[b], F};
+      double* qq = &q[(ab * K + b) * kFracQ * 3];
+      for (int i = 0; i < kFracQ; ++i) {
+        qq[3 * i] += wv * x[i];
+        qq[3 * i + 1] += wv * wv * x[i];
+        qq[3 * i + 2] += wv * wv * x[i] * x[i];
+      }
+    }
+  }
+  // The rows [alpha_bin * K + band] (bins of 90 / n_alpha degrees of the folded inclination).
+  std::vector<FractionRow> Rows(const ThreadModel& model) const {
+    const size_t n_alpha = v.size() / 3, K = model.bands.size();
+    std::vector<FractionRow> rows(n_alpha * K);
+    for (size_t ab = 0; ab < n_alpha; ++ab) {
+      const double cnt = v[ab * 3], sv = v[ab * 3 + 1], sv2 = v[ab * 3 + 2];
+      for (size_t k = 0; k < K; ++k) {
+        FractionRow& fr = rows[ab * K + k];
+        fr.alpha_lo_deg = 90.0 * static_cast<double>(ab) / static_cast<double>(n_alpha);
+        fr.alpha_hi_deg = 90.0 * static_cast<double>(ab + 1) / static_cast<double>(n_alpha);
+        fr.wavelength_nm = model.bands[k].wavelength_nm;
+        fr.photons = static_cast<uint64_t>(cnt);
+        if (cnt < 2 || !(sv > 0)) continue;
+        const double* qq = &q[(ab * K + k) * kFracQ * 3];
+        double mean[kFracQ], se[kFracQ];
+        for (int i = 0; i < kFracQ; ++i) {
+          const double m = qq[3 * i] / sv;
+          const double ss = qq[3 * i + 2] - 2 * m * qq[3 * i + 1] + m * m * sv2;
+          mean[i] = m;
+          se[i] = std::sqrt(std::max(0.0, ss) * cnt / (cnt - 1)) / sv;
+        }
+        fr.reflected = mean[0]; fr.reflected_se = se[0];
+        fr.transmitted = mean[1]; fr.transmitted_se = se[1];
+        fr.absorbed = mean[2]; fr.absorbed_se = se[2];
+        fr.absorbed_tallied = mean[3]; fr.absorbed_tallied_se = se[3];
+        fr.reflected_specular = mean[4];
+      }
+    }
+    return rows;
+  }
+};
 
 // Projected solid angle of an outgoing bin and solid angle of an incident bin.
 double ProjectedSolidAngle(const BrdfGrid& g, size_t to, size_t po);

@@ -114,6 +114,9 @@ struct ThreadJob {
   int vsf_theta_bins = 0, vsf_phi_bins = 0, vsf_psi_bins = 0;
   int loop_subsamples = 1;         // kVsf: s x s directions per output incident cell in the loop
   bool fold_symmetries = true;     // tally the cylinder's mirror images of every exit (4-fold)
+  // kBeam: the inclination density doubled near 90 deg, where the polar incident cells get their
+  // light (docs/thread.md, "Estimator (b)"); false: p(alpha) ~ sin^2 alpha (the earlier sampling).
+  bool beam_importance = true;
   // kBeam: forced exits per collision (tracer.h; 0 = off, every photon tallies its one real exit).
   int forced_exits = 0;
   // kBeam: Russian roulette on the table's exit records (docs/thread.md, "Tally roulette"): a

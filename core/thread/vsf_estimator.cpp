@@ -27,18 +27,13 @@ namespace weft::thread::internal {
 namespace {
 
 // R, T, A per inclination of the light to the axis (docs/thread.md, "R, T, A per incident
-// direction"). A beam of inclination alpha with p(alpha) ~ sin^2 alpha, entering uniformly in
+// direction"): a beam of inclination alpha with p(alpha) ~ sin^2 alpha, entering uniformly in
 // impact parameter, has exactly the flux-weighted (cos theta d omega) distribution of entry
 // directions over an element's hemisphere, with wi_A.x = cos alpha (polar axis x, azimuth = entry
 // position). So the beam's fraction for an inclination bin is the flux-weighted average, over the
 // VSF photons whose wi_A has |wi_A.x| in that bin, of each photon's fractions. Every photon of VSF
 // cell A stands for the flux Omega_perp(A) / photons per cell (equal photon counts per cell): a
-// weighted mean with weight v = Omega_perp(A), standard error by the delta method.
-constexpr int kFracQ = 5;  // reflected, transmitted, absorbed, absorbed tallied, specular
-struct FracSums {
-  std::vector<double> v;   // [alpha_bin * 3 + {count, sum v, sum v^2}]
-  std::vector<double> q;   // [((alpha_bin * K + band) * kFracQ + quantity) * 3 + {v x, v^2 x, v^2 x^2}]
-};
+// weighted mean (FracSums) with weight v = Omega_perp(A).
 
 struct VsfBatch {
   std::vector<uint32_t> bins;
@@ -109,8 +104,7 @@ StatusOr<VolumeRun> RunVsf(const ThreadJob& job, const ThreadModel& model,
     VsfBatch out;
     Rng rng(job.seed, task_offset + static_cast<uint64_t>(task), round);
     std::vector<double> scratch(6 * K), absorbed(K), pr(K), pt(K);
-    out.frac.v.assign(n_alpha * 3, 0.0);
-    out.frac.q.assign(n_alpha * K * kFracQ * 3, 0.0);
+    out.frac.Resize(n_alpha, K);
     const int ti = task / nap, pi = task % nap;
     const double v = cell_proj[static_cast<size_t>(task)];
     const double c0 = std::cos(a_theta.edges()[ti]), c1 = std::cos(a_theta.edges()[ti + 1]);
@@ -166,28 +160,17 @@ StatusOr<VolumeRun> RunVsf(const ThreadJob& job, const ThreadModel& model,
                    });
       }
       // This photon's fractions (R + T + A = 1 by bookkeeping, as for the beam).
-      double* fv = &out.frac.v[ab * 3];
-      fv[0] += 1; fv[1] += v; fv[2] += v * v;
-      for (size_t b = 0; b < K; ++b) {
-        const double r = F + pr[b], t = pt[b];
-        const double x[kFracQ] = {r, t, 1.0 - r - t, absorbed[b], F};
-        double* q = &out.frac.q[(ab * K + b) * kFracQ * 3];
-        for (int i = 0; i < kFracQ; ++i) {
-          q[3 * i] += v * x[i];
-          q[3 * i + 1] += v * v * x[i];
-          q[3 * i + 2] += v * v * x[i] * x[i];
-        }
-      }
+      out.frac.AddPhoton(ab, v, F, pr.data(), pt.data(), absorbed.data(), K);
     }
     return out;
   };
 
   VolumeRun run;
   std::vector<double> S1(entries, 0.0), S2(entries, 0.0);
-  FracSums frac{std::vector<double>(n_alpha * 3, 0.0), std::vector<double>(n_alpha * K * kFracQ * 3, 0.0)};
+  FracSums frac;
+  frac.Resize(n_alpha, K);
   auto merge = [&](VsfBatch&& b) {
-    for (size_t i = 0; i < frac.v.size(); ++i) frac.v[i] += b.frac.v[i];
-    for (size_t i = 0; i < frac.q.size(); ++i) frac.q[i] += b.frac.q[i];
+    frac.Add(b.frac);
     for (size_t r = 0; r < b.bins.size(); ++r) {
       double* s1 = &S1[static_cast<size_t>(b.bins[r]) * K];
       double* s2 = &S2[static_cast<size_t>(b.bins[r]) * K];
@@ -275,32 +258,8 @@ StatusOr<VolumeRun> RunVsf(const ThreadJob& job, const ThreadModel& model,
   }
   run.error = EnergyWeightedError(g, K, run.value, run.se, nullptr);
 
-  // Fractions: weighted means m = sum v x / sum v; se^2 = sum v^2 (x - m)^2 / (sum v)^2 (delta method).
-  run.fractions.resize(n_alpha * K);
-  for (size_t ab = 0; ab < n_alpha; ++ab) {
-    const double cnt = frac.v[ab * 3], sv = frac.v[ab * 3 + 1], sv2 = frac.v[ab * 3 + 2];
-    for (size_t k = 0; k < K; ++k) {
-      FractionRow& fr = run.fractions[ab * K + k];
-      fr.alpha_lo_deg = 90.0 * ab / n_alpha;
-      fr.alpha_hi_deg = 90.0 * (ab + 1) / n_alpha;
-      fr.wavelength_nm = model.bands[k].wavelength_nm;
-      fr.photons = static_cast<uint64_t>(cnt);
-      if (cnt < 2 || !(sv > 0)) continue;
-      const double* q = &frac.q[(ab * K + k) * kFracQ * 3];
-      double mean[kFracQ], se[kFracQ];
-      for (int i = 0; i < kFracQ; ++i) {
-        const double m = q[3 * i] / sv;
-        const double ss = q[3 * i + 2] - 2 * m * q[3 * i + 1] + m * m * sv2;
-        mean[i] = m;
-        se[i] = std::sqrt(std::max(0.0, ss) * cnt / (cnt - 1)) / sv;
-      }
-      fr.reflected = mean[0]; fr.reflected_se = se[0];
-      fr.transmitted = mean[1]; fr.transmitted_se = se[1];
-      fr.absorbed = mean[2]; fr.absorbed_se = se[2];
-      fr.absorbed_tallied = mean[3]; fr.absorbed_tallied_se = se[3];
-      fr.reflected_specular = mean[4];
-    }
-  }
+  // Fractions: weighted means, se by the delta method (FracSums).
+  run.fractions = frac.Rows(model);
   return run;
 }
 

@@ -2,7 +2,7 @@ weft_test(thread_unit_test SOURCES geometry_test.cpp energy_test.cpp effects_tes
           spectral_phase_guide_test.cpp
           LIBS weft_thread)
 weft_test(thread_exit_bins_test SOURCES exit_bins_test.cpp LIBS weft_thread)
-weft_test(thread_statistical_test SOURCES estimators_test.cpp reciprocity_test.cpp
+weft_test(thread_statistical_test SOURCES estimators_test.cpp reciprocity_test.cpp beam_sampling_test.cpp
           LIBS weft_thread LABELS slow)
 if(TARGET weft_transport)
   weft_test(thread_slab_limit_test SOURCES slab_limit_test.cpp LIBS weft_thread weft_transport LABELS slow)
