@@ -180,13 +180,17 @@ struct SlabLane {
   uint64_t left_;
 };
 
-// The 4-lane walk (walk_x4.h), compiled twice: for AVX2 and for the baseline x86-64 (SSE2);
-// the same operations, so the same bits. This file is built with -fno-math-errno (the vector
-// square root is then one instruction; its value is the same).
+// The four lanes: with AVX2, the 4-lane walk (walk_x4.h); otherwise the same lanes with scalar
+// steps, two WalkPairs (lanes 0 and 1, then 2 and 3; GCC's SSE2 lowering of the 4-wide code
+// measured 2x slower than this). Each lane's photons, draws and tally are the same either way
+// (walk_x4_test checks both against Walk and the two batches' tallies bit for bit), so the
+// results are the same bits. This file is built with -fno-math-errno (the vector square root is
+// then one instruction; its value is the same).
 using WalkLanesFn = void (*)(const SlabGeometry&, SlabLane* const*, Rng*, int64_t);
 void WalkLanesPortable(const SlabGeometry& slab, SlabLane* const* lanes, Rng* rngs,
                        int64_t max_steps) {
-  WalkX4(slab, lanes, rngs, max_steps);
+  WalkPair(slab, *lanes[0], rngs[0], *lanes[1], rngs[1], max_steps);
+  WalkPair(slab, *lanes[2], rngs[2], *lanes[3], rngs[3], max_steps);
 }
 #if defined(__x86_64__)
 [[gnu::target("avx2")]] void WalkLanesAvx2(const SlabGeometry& slab, SlabLane* const* lanes,

@@ -272,7 +272,7 @@ class Tracer {
   }
 
   // The one-band path for histories of *ph with this tracer's medium and options (Trace's, for
-  // drivers that step the walk themselves, e.g. WalkPair in walk_pair.h).
+  // drivers that step the walk themselves, e.g. WalkPair in walk_pair.h, WalkX4 in walk_x4.h).
   template <typename Sink>
   SingleBandPath<PhaseSampler, Sink> Path(Photon* ph, Sink& sink,
                                           TransportCounters* counters) const {

@@ -32,9 +32,12 @@
 // cap. A clear medium (sigma_t = 0: no free path is drawn) runs every step in scalar code.
 //
 // The kernel is a template written with GCC vector extensions and no intrinsics; the caller
-// instantiates it in a [[gnu::target("avx2")]] function and in a plain one (SSE2: pairs of
-// doubles), picked at load time (slab_experiment.cpp), same bits; compile the caller with
-// -fno-math-errno (the square root then is one vector instruction; the value is the same).
+// instantiates it in a [[gnu::target("avx2")]] function (compile it with -fno-math-errno: the
+// square root then is one vector instruction, the value is the same). Compiled for the baseline
+// x86-64 (SSE2) it gives the same bits too (tested) but measured 2x slower than scalar code
+// (no 64-bit compares or per-lane shifts), so on CPUs without AVX2 slab_experiment.cpp runs the
+// same four lanes with scalar steps instead (two WalkPairs): the lanes' photons, draws and
+// per-lane tallies are the same, so the results are the same bits.
 //
 // A Lane is WalkPair's (walk_pair.h) with a SingleBandPath<InlineHgPhase, Sink> `path` and:
 //   Photon ph;              the current photon (pos() and dir() are ph.p and ph.d)
@@ -180,7 +183,7 @@ template <class Lane>
                                           int64_t max_steps) {
   using namespace x4_internal;
   const auto& path = lanes[0]->path;
-  const bool vector_steps = path.sigma_t() > 0;  // else no free path is drawn: all scalar
+  const bool vector_steps = path.sigma_t() > 0;  // a clear medium draws no free path: all scalar
   const bool analog = path.analog();
   const ziggurat_internal::Tables& zt = path.exp_tables();
   const direction_internal::AzimuthTable& az = path.azimuth();
@@ -301,7 +304,7 @@ template <class Lane>
         st.Put(i, lane, rng);
       }
     } else {
-      for (int i = 0; i < 4; ++i) {  // no vector steps (a clear medium): WalkStep per lane
+      for (int i = 0; i < 4; ++i) {  // no vector steps: WalkStep per lane
         if (!(live >> i & 1)) continue;
         Lane& lane = *lanes[i];
         Rng rng = st.Get(i, lane);

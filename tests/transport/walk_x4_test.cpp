@@ -13,6 +13,7 @@
 #include "core/transport/slab_experiment.h"
 #include "core/transport/tracer.h"
 #include "core/transport/walk.h"
+#include "core/transport/walk_pair.h"
 #include "core/transport/walk_x4.h"
 
 namespace weft {
@@ -78,13 +79,26 @@ struct RecordingLane {
   std::vector<Record> recs;
 };
 
-void Portable(const SlabGeometry& g, RecordingLane* const* lanes, Rng* rngs, int64_t max_steps) {
+// The drivers of slab_experiment.cpp's two builds: the 4-lane walk for AVX2, and the same lanes
+// with scalar steps (two WalkPairs) for CPUs without it; plus the 4-wide code lowered to SSE2
+// (not used by RunSlabBatch, but the same code must give the same bits on any target).
+void Pairs(const SlabGeometry& g, RecordingLane* const* lanes, Rng* rngs, int64_t max_steps) {
+  WalkPair(g, *lanes[0], rngs[0], *lanes[1], rngs[1], max_steps);
+  WalkPair(g, *lanes[2], rngs[2], *lanes[3], rngs[3], max_steps);
+}
+void Sse2Vectors(const SlabGeometry& g, RecordingLane* const* lanes, Rng* rngs,
+                 int64_t max_steps) {
   WalkX4(g, lanes, rngs, max_steps);
 }
 [[gnu::target("avx2")]] void Avx2(const SlabGeometry& g, RecordingLane* const* lanes, Rng* rngs,
                                   int64_t max_steps) {
   WalkX4(g, lanes, rngs, max_steps);
 }
+using Driver = void (*)(const SlabGeometry&, RecordingLane* const*, Rng*, int64_t);
+struct NamedDriver {
+  const char* name;
+  Driver run;
+};
 
 std::vector<Record> PlainWalks(const TestTracer& tracer, Rng stream, int count, bool lambertian) {
   RecordingLane lane(tracer, count, lambertian);
@@ -146,8 +160,10 @@ TEST(WalkX4, StepsEachPhotonExactlyAsWalkDoes) {
     for (const int64_t max_steps : {int64_t{100'000'000}, int64_t{3}}) {
       for (const TransportMode mode : {TransportMode::kWeighted, TransportMode::kAnalog}) {
         for (const bool lambertian : {false, true}) {
-          for (const bool avx2 : {false, true}) {
-            if (avx2 && !slab_internal::HasAvx2()) continue;
+          for (const NamedDriver& driver : {NamedDriver{"scalar pairs", Pairs},
+                                            NamedDriver{"sse2 vectors", Sse2Vectors},
+                                            NamedDriver{"avx2 vectors", Avx2}}) {
+            if (driver.run == Avx2 && !slab_internal::HasAvx2()) continue;
             TransportOptions opt;
             opt.mode = mode;
             opt.max_steps = max_steps;
@@ -157,11 +173,11 @@ TEST(WalkX4, StepsEachPhotonExactlyAsWalkDoes) {
                 l2(tracer, counts[2], lambertian), l3(tracer, counts[3], lambertian);
             RecordingLane* const lanes[4] = {&l0, &l1, &l2, &l3};
             Rng rngs[4] = {Rng(9, 0, 0), Rng(9, 0, 1), Rng(9, 0, 2), Rng(9, 0, 3)};
-            (avx2 ? Avx2 : Portable)(slab, lanes, rngs, tracer.max_steps());
+            driver.run(slab, lanes, rngs, tracer.max_steps());
             const std::string what = std::string(c.name) + " " + TransportModeName(mode) +
                                      (lambertian ? " lambertian" : " collimated") +
-                                     " max_steps " + std::to_string(max_steps) +
-                                     (avx2 ? " avx2" : " portable");
+                                     " max_steps " + std::to_string(max_steps) + " " +
+                                     driver.name;
             int top = 0, bottom = 0, reflected = 0, capped = 0;
             for (int i = 0; i < 4; ++i) {
               Rng plain_rng(9, 0, i);
@@ -207,7 +223,7 @@ TEST(WalkX4, HandsBackTheGeneratorsWhereWalkLeavesThem) {
       l3(tracer, 20, false);
   RecordingLane* const lanes[4] = {&l0, &l1, &l2, &l3};
   Rng rngs[4] = {Rng(3, 0, 0), Rng(3, 0, 1), Rng(3, 0, 2), Rng(3, 0, 3)};
-  Portable(slab, lanes, rngs, tracer.max_steps());
+  (slab_internal::HasAvx2() ? Avx2 : Sse2Vectors)(slab, lanes, rngs, tracer.max_steps());
   const int counts[4] = {50, 40, 30, 20};
   for (int i = 0; i < 4; ++i) {
     Rng plain(3, 0, i);
@@ -234,8 +250,9 @@ bool SameTally(const SlabTally& a, const SlabTally& b) {
          a.counters.order_histogram == b.counters.order_histogram;
 }
 
-// RunSlabBatch's AVX2 and portable builds: the same tallies, bit for bit, for a batch of every
-// kind (the machine without AVX2 gives the numbers this one does).
+// RunSlabBatch's AVX2 build and its build for CPUs without AVX2 (scalar steps): the same
+// tallies, bit for bit, for a batch of every kind (a machine without AVX2 gives the numbers this
+// one does).
 TEST(WalkX4, Avx2AndPortableBatchesGiveTheSameBits) {
   if (!slab_internal::HasAvx2()) GTEST_SKIP() << "no AVX2 on this CPU";
   for (const Case& c : kCases) {
