@@ -78,7 +78,9 @@ TEST(ThreadBeamSampling, ImportanceSamplingAgreesWithPlainSampling) {
   EXPECT_LT(row_rel_error(*is, last), row_rel_error(*plain, last));
 }
 
-// WEFT_SEED_SWEEP=n: the statistic above for n more pairs of seeds (its spread; not run by default).
+// WEFT_SEED_SWEEP=n: the same criteria for n more pairs of seeds, printing the statistic (its spread
+// over seeds; ~4 s per pair, so not run by default). n = 6 gave mean z^2 0.92-1.03, |z| > 3 in 0-20
+// of 5184 cells (four cells per orbit share one value).
 TEST(ThreadBeamSampling, SeedSweep) {
   const char* e = std::getenv("WEFT_SEED_SWEEP");
   if (!e) GTEST_SKIP() << "set WEFT_SEED_SWEEP=n to run";
@@ -88,6 +90,8 @@ TEST(ThreadBeamSampling, SeedSweep) {
     ASSERT_TRUE(plain.ok() && is.ok());
     const auto z = Compare(is->volume, is->volume_se, plain->volume, plain->volume_se, 0.2);
     std::printf("seeds %d/%d: %s\n", 1001 + 2 * i, 1002 + 2 * i, z.ToString().c_str());
+    EXPECT_LT(z.mean_z2, 1 + 5 * std::sqrt(2.0 / z.n)) << z.ToString();
+    EXPECT_LE(z.over3, std::max(3, z.n / 100)) << z.ToString();
   }
 }
 
