@@ -1,7 +1,5 @@
 #include "core/thread/band_math.h"
 
-#include <algorithm>
-#include <cmath>
 #include <cstring>
 
 // The 32-byte vector type is only passed between always-inlined helpers (no ABI crossing).
@@ -99,6 +97,12 @@ template <class T, class I>
 [[gnu::always_inline]] inline V4 Exp4(const V4& x) { return Exp<V4, I4>(x); }
 [[gnu::always_inline]] inline double Exp1(double x) { return Exp<double, long long>(x); }
 
+// ForcedRatioBound's floor of its denominators (loaded from memory, not built in registers: the
+// lane moves GCC uses for such vector constants are among those valgrind 3.19 cannot run). A
+// denominator is >= its own band's r_i, so the floor matters only for r_i < 1e-300 (a band whose
+// weight has vanished), where it lowers that band's term (the roulette stays unbiased, see tracer.h).
+alignas(32) constexpr double kTinyDen[4] = {1e-300, 1e-300, 1e-300, 1e-300};
+
 // Every kernel is compiled twice: for the baseline x86-64 (SSE2) and for AVX2, and the table of the
 // CPU's best is picked once at load time (on other architectures: the baseline only). Both give
 // the same bits (see the header); band_math_test checks it. Groups of four bands in vectors, the
@@ -184,8 +188,34 @@ template <class T, class I>
       Store(w, i, Load(a, i) * Load(rf, i) * Exp4(Load(c, i) * vs) * vsc);                         \
     for (size_t i = n4; i < n; ++i) w[i] = a[i] * rf[i] * Exp1(c[i] * s) * scale;                  \
   }                                                                                                \
+  TARGET double NAME##ForcedRatioBound(const double* r, const double* a, const double* grp,        \
+                                       const double* own, size_t gs, size_t n) {                   \
+    const size_t n4 = n & ~size_t{3}, ng = (n + gs - 1) / gs;                                      \
+    double sg[64];                                                                                 \
+    for (size_t g = 0; g < ng; ++g) {                                                              \
+      double s = 0;                                                                                \
+      for (size_t j = g * gs; j < n && j < (g + 1) * gs; ++j) s += r[j];                           \
+      sg[g] = s;                                                                                   \
+    }                                                                                              \
+    V4 mx = Splat(0.0);                                                                            \
+    for (size_t i = 0; i < n4; i += 4) {                                                           \
+      V4 den = Splat(0.0);                                                                         \
+      for (size_t g = 0; g < ng; ++g) den += Load(grp + g * n, i) * Splat(sg[g]);                  \
+      den = MaxV((den - Load(own, i) * Load(r, i)) + Load(r, i), Load(kTinyDen, 0));             \
+      mx = MaxV(mx, (Load(a, i) * Load(r, i)) / den);                                              \
+    }                                                                                              \
+    double out = Max(mx);                                                                          \
+    for (size_t i = n4; i < n; ++i) {                                                              \
+      double den = 0;                                                                              \
+      for (size_t g = 0; g < ng; ++g) den += grp[g * n + i] * sg[g];                               \
+      den = MaxV((den - own[i] * r[i]) + r[i], kTinyDen[0]);                                       \
+      out = MaxV(out, (a[i] * r[i]) / den);                                                        \
+    }                                                                                              \
+    return out;                                                                                    \
+  }                                                                                                \
   const BandKernels k##NAME##Kernels = {NAME##ExpArray,        NAME##MulExpSum,    NAME##AddProducts, \
-                                        NAME##CollisionUpdate, NAME##ForcedRatios, NAME##ExpWeights};
+                                        NAME##CollisionUpdate, NAME##ForcedRatios, NAME##ExpWeights, \
+                                        NAME##ForcedRatioBound};
 
 WEFT_BAND_KERNELS(, Portable)
 #if defined(__x86_64__)
@@ -241,23 +271,9 @@ void ExpWeights(const double* a, const double* rf, const double* c, double s, do
   Best().exp_weights(a, rf, c, s, scale, w, n);
 }
 
-double ForcedRatioBound(const double* r, const double* a, const double* lo, const double* hi,
-                        size_t n) {
-  double total = 0;
-  for (size_t i = 0; i < n; ++i) total += r[i] * lo[i];
-  double out = 0;
-  for (size_t i = 0; i < n; ++i) {
-    const double x = r[i] * hi[i];
-    double b;
-    if (std::isinf(x)) {
-      b = a[i];
-    } else {
-      const double rest = std::max(0.0, total - r[i] * lo[i]);
-      b = x + rest > 0 ? a[i] * x / (x + rest) : 0.0;
-    }
-    out = std::max(out, b);
-  }
-  return out;
+double ForcedRatioBound(const double* r, const double* a, const double* grp, const double* own,
+                        size_t gs, size_t n) {
+  return Best().forced_ratio_bound(r, a, grp, own, gs, n);
 }
 
 }  // namespace weft::thread

@@ -54,14 +54,18 @@ void ExpWeights(const double* a, const double* rf, const double* c, double s, do
                 double* w, size_t n);
 
 // A bound on ForcedRatios' max / sum over every direction (tracer.h, the forced-exit roulette):
-// with rf_i = r_i rho_i, rho_i in [lo_i, hi_i] (hi_i may be +inf),
-//   max_i(a_i rf_i) / sum_j rf_j <= max_i a_i x_i / (x_i + L_i),  x_i = r_i hi_i,
-//   L_i = sum_{j != i} r_j lo_j
-// (a_i rf_i / sum rf <= a_i rf_i / (rf_i + L_i), increasing in rf_i <= x_i; a term with x_i = inf
-// is a_i). r, a, lo >= 0. Returned as computed (scalar, left to right; callers add a margin for
-// rounding).
-double ForcedRatioBound(const double* r, const double* a, const double* lo, const double* hi,
-                        size_t n);
+// with rf_i = r_i rho_i(mu), rho_i = p_i / p_h, and lo_ij <= p_j(mu) / p_i(mu) for all mu,
+//   max_i(a_i rf_i) / sum_j rf_j = max_i a_i r_i / sum_j r_j p_j / p_i <= max_i a_i r_i / sum_j r_j lo_ij
+// (the hero cancels). To cost O(n G) instead of O(n^2), the bands are taken in G groups of gs
+// consecutive ones (the last may be shorter) and lo_ij (j != i) replaced by its least over j's
+// group, grp[g n + i] = min_{j in group g} lo_ij (SpectralPhaseTable::GroupRatioMin), which only
+// lowers the denominators (a looser, still valid bound); band i itself keeps its exact ratio 1:
+// the denominator is r_i + sum_g grp[g n + i] (S_g - [i in g] r_i), S_g = the group's sum of r,
+// computed as (sum_g grp[g n + i] S_g - own[i] r_i) + r_i with own[i] = grp[(i / gs) n + i].
+// r, a, grp >= 0; G = ceil(n / gs) <= 64. Denominators are floored at 1e-300 (only a band with
+// r_i < 1e-300 can have one below). Returned as computed (callers add a margin for rounding).
+double ForcedRatioBound(const double* r, const double* a, const double* grp, const double* own,
+                        size_t gs, size_t n);
 
 // The kernels of one instruction set (the functions above call the CPU's best, picked at load).
 struct BandKernels {
@@ -73,6 +77,8 @@ struct BandKernels {
   SumMax (*forced_ratios)(const double*, const double*, const double*, const double*, double, double,
                           double*, size_t);
   void (*exp_weights)(const double*, const double*, const double*, double, double, double*, size_t);
+  double (*forced_ratio_bound)(const double*, const double*, const double*, const double*, size_t,
+                               size_t);
 };
 
 namespace internal {

@@ -95,30 +95,29 @@ StatusOr<SpectralPhaseTable> SpectralPhaseTable::Build(
       }
     }
   }
-  // Ratio bounds (see the header): extremes of v_k / v_h over the nodes with v_h > 0; a node
-  // with v_h = 0 < v_k makes the ratio unbounded on its intervals.
+  // Ratio bounds (see the header): the least v_k / v_h over the nodes with v_h > 0 (a node with
+  // v_h = 0 bounds nothing: the ratio is unbounded above there, or both vanish and the adjacent
+  // interval's ratio is its other node's).
   t.ratio_min_.assign(nb * nb, HUGE_VAL);
-  t.ratio_max_.assign(nb * nb, 0.0);
-  for (size_t h = 0; h < nb; ++h) {
-    for (size_t i = 0; i < n; ++i) {
-      const double vh = t.values_[i * nb + h];
-      for (size_t k = 0; k < nb; ++k) {
-        const double vk = t.values_[i * nb + k];
-        double& lo = t.ratio_min_[h * nb + k];
-        double& hi = t.ratio_max_[h * nb + k];
-        if (vh > 0) {
-          lo = std::min(lo, vk / vh);
-          hi = std::max(hi, vk / vh);
-        } else if (vk > 0) {
-          hi = HUGE_VAL;
-        }
-      }
+  for (size_t i = 0; i < n; ++i) {
+    const double* v = &t.values_[i * nb];
+    for (size_t h = 0; h < nb; ++h) {
+      if (!(v[h] > 0)) continue;
+      for (size_t k = 0; k < nb; ++k) t.ratio_min_[h * nb + k] = std::min(t.ratio_min_[h * nb + k], v[k] / v[h]);
     }
-    for (size_t k = 0; k < nb; ++k) {
-      if (t.ratio_min_[h * nb + k] > t.ratio_max_[h * nb + k]) t.ratio_min_[h * nb + k] = 0;
-    }
-    t.ratio_min_[h * nb + h] = t.ratio_max_[h * nb + h] = 1.0;
   }
+  for (size_t h = 0; h < nb; ++h) t.ratio_min_[h * nb + h] = 1.0;
+  t.ratio_group_ = nb <= 16 ? 1 : std::max<size_t>(4, (nb + 63) / 64);
+  const size_t ng = (nb + t.ratio_group_ - 1) / t.ratio_group_;
+  t.group_ratio_min_.assign(ng * nb, HUGE_VAL);
+  for (size_t h = 0; h < nb; ++h) {
+    for (size_t k = 0; k < nb; ++k) {
+      double& m = t.group_ratio_min_[(k / t.ratio_group_) * nb + h];
+      m = std::min(m, t.ratio_min_[h * nb + k]);
+    }
+  }
+  t.own_group_ratio_min_.resize(nb);
+  for (size_t h = 0; h < nb; ++h) t.own_group_ratio_min_[h] = t.group_ratio_min_[(h / t.ratio_group_) * nb + h];
   t.mu_guide_[0] = 0;  // a valid lower bound for any argument (also below the guide's range)
   for (size_t b = 0; b < nb; ++b) t.cdf_guide_[b * (kCdfGuide + 1)] = 0;
   return t;

@@ -80,12 +80,18 @@ class SpectralPhaseTable {
     __builtin_prefetch(&snodes_[b * mus_.size() + lo]);
     PrefetchRows(lo);
   }
-  // Bounds of the density ratios p_k(mu) / p_h(mu) over all mu in [-1, 1] where p_h(mu) > 0, for
-  // hero h: RatioMin(h)[k] <= p_k / p_h <= RatioMax(h)[k] (rows of bands() values; +inf when p_h
-  // vanishes at a node where p_k does not). Exact for the tabulated densities: on each interval
-  // both are linear in mu, so their ratio is monotone and its extremes lie at the nodes.
+  // Lower bounds of the density ratios p_k(mu) / p_h(mu) over all mu in [-1, 1] where p_h(mu) >
+  // 0: RatioMin(h)[k] <= p_k / p_h (rows of bands() values, RatioMin(h)[h] = 1; the rows of all h
+  // are contiguous, [h * bands + k]). Exact for the tabulated densities: on each interval both are
+  // linear in mu, so their ratio is monotone and its extremes lie at the nodes.
   const double* RatioMin(size_t h) const { return &ratio_min_[h * bands_]; }
-  const double* RatioMax(size_t h) const { return &ratio_max_[h * bands_]; }
+  // The same bounds per group of bands (band_math.h, ForcedRatioBound): the bands in groups of
+  // RatioGroupSize() consecutive ones (1 up to 16 bands, i.e. exact; 4 up to 256; more beyond: at
+  // most 64 groups), GroupRatioMin()[g * bands + h] = min over k in group g of RatioMin(h)[k] and
+  // OwnGroupRatioMin()[h] = that of h's own group.
+  size_t RatioGroupSize() const { return ratio_group_; }
+  const double* GroupRatioMin() const { return group_ratio_min_.data(); }
+  const double* OwnGroupRatioMin() const { return own_group_ratio_min_.data(); }
   double MeanCosine(size_t b) const { return g_[b]; }
   // max over bands of |g(table) - g(source)|.
   double MaxMeanCosineError() const { return g_error_; }
@@ -116,7 +122,10 @@ class SpectralPhaseTable {
   };
   std::vector<SampleNode> snodes_;
   double SampleAt(size_t b, double u, size_t* lo) const;
-  std::vector<double> ratio_min_, ratio_max_;  // [h * bands + k]
+  std::vector<double> ratio_min_;  // [h * bands + k]
+  size_t ratio_group_ = 4;
+  std::vector<double> group_ratio_min_;  // [g * bands + h]
+  std::vector<double> own_group_ratio_min_;
   static size_t GuideBin(double u) {
     return std::min(kCdfGuide - 1, static_cast<size_t>(std::max(0.0, u) * static_cast<double>(kCdfGuide)));
   }

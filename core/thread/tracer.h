@@ -50,8 +50,9 @@
 // as a chain on looser bounds known earlier, so that dropped records (and whole collisions) cost
 // less: B0 = C e^{-sigma_t,min d} for the whole collision before any forced direction is drawn
 // (d = the geometry's lower bound on the wall distance, ThreadWall::MinDistanceToWall: R - |q_xy|;
-// C = (K / M) ForcedRatioBound of the a_k, r_k and the hero's phase-ratio bounds
-// SpectralPhaseTable::RatioMin/Max: C e^{-sigma_t,min t} (1 - F) >= B2 whatever the direction),
+// C = (K / M) max_k a_k r_k / sum_j r_j inf_mu(p_j / p_k), ForcedRatioBound with the phase-ratio
+// bounds of SpectralPhaseTable (per group of 4 bands j beyond 16 bands): C e^{-sigma_t,min t} (1 - F) >= B2
+// whatever the direction),
 // then B1 = C (1 - F) e^{-sigma_t,min t} per record once its wall distance t and Fresnel F are
 // known (before its table rows are read), then B2. Each stage with bound B below the limit so far
 // (tau at first) keeps with probability B / limit and sets limit = B; a survivor is scaled by
@@ -419,19 +420,23 @@ class ThreadTracer::Path {
 
   // C with C e^{-sigma_t,min t} (1 - F) >= the record bound B2 of every forced exit of this
   // collision, whatever its direction (t its wall distance, F its Fresnel reflectance): B2 =
-  // max_k(a_k rf_k) e^{-sigma_t,min t} (1 - F) K / (M sum_j rf_j) with rf_k = r_k rho_k(mu),
-  // rho_k = p_k / p_h in [lo_k, hi_k] (SpectralPhaseTable::RatioMin/Max). For each k,
-  //   a_k rf_k / sum_j rf_j <= a_k rf_k / (rf_k + L_k) <= a_k x_k / (x_k + L_k),
-  // L_k = sum_{j != k} r_j lo_j, x_k = r_k hi_k (increasing in rf_k <= x_k); C = K / M times the
-  // largest of these, times 1 + 1e-9 against rounding (the bound is then never below B2).
+  // max_k(a_k rf_k) e^{-sigma_t,min t} (1 - F) K / (M sum_j rf_j) with rf_k = r_k p_k(mu) / p_h(mu),
+  // and max_k(a_k rf_k) / sum_j rf_j <= max_k a_k r_k / sum_j r_j inf(p_j / p_k) (ForcedRatioBound
+  // with SpectralPhaseTable's ratio bounds, per group of bands); C = K / M times that, times
+  // 1 + 1e-9 against rounding (the bound is then never below B2).
   double ForcedBoundFactor() const {
     const size_t K = K_;
     double c;
     if (t_.phase_.identical()) {
-      const double* ones = t_.ones_.data();
-      c = ForcedRatioBound(r_, a_, ones, ones, K);
+      double sum = 0, mx = 0;
+      for (size_t k = 0; k < K; ++k) {
+        sum += r_[k];
+        mx = std::max(mx, a_[k] * r_[k]);
+      }
+      c = sum > 0 ? mx / sum : 0.0;
     } else {
-      c = ForcedRatioBound(r_, a_, t_.phase_.RatioMin(hero_), t_.phase_.RatioMax(hero_), K);
+      const SpectralPhaseTable& ph = t_.phase_;
+      c = ForcedRatioBound(r_, a_, ph.GroupRatioMin(), ph.OwnGroupRatioMin(), ph.RatioGroupSize(), K);
     }
     return c * (1.0 + 1e-9) * static_cast<double>(K) / static_cast<double>(forced_exits_);
   }

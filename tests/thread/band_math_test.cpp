@@ -199,6 +199,18 @@ TEST(BandMath, Avx2AndPortableKernelsGiveTheSameBits) {
   EXPECT_EQ(f1.sum, f2.sum);
   EXPECT_EQ(f1.max, f2.max);
   EXPECT_TRUE(same(ya, yb));
+  // The forced-exit bound (an n x n matrix of ratio bounds: every band count up to 37, so every
+  // tail length).
+  for (size_t m = 1; m <= 37; ++m) {
+    const size_t gs = 1 + m % 5;
+    std::vector<double> grp(((m + gs - 1) / gs) * m);
+    for (double& v : grp) v = 0.5 * w(gen);
+    std::vector<double> own(m);
+    for (size_t i = 0; i < m; ++i) own[i] = grp[(i / gs) * m + i];
+    EXPECT_EQ(base.forced_ratio_bound(a.data(), b.data(), grp.data(), own.data(), gs, m),
+              avx2->forced_ratio_bound(a.data(), b.data(), grp.data(), own.data(), gs, m))
+        << m;
+  }
 }
 
 }  // namespace

@@ -197,9 +197,9 @@ TEST(ForcedExitRoulette, SurvivorsCarryTauWhenEveryRecordIsRouletted) {
 }
 
 TEST(ForcedExitRoulette, PhaseRatioBoundsHoldAtEveryDirectionAndAreAttained) {
-  // RatioMin/Max (h)[k] bound p_k / p_h over all mu: at the nodes (where they are attained) and
-  // between them (the interpolants' ratio is monotone on each interval), for peaked, backward and
-  // isotropic (null) bands.
+  // RatioMin(h)[k] bounds p_k / p_h from below over all mu: at the nodes (where it is attained)
+  // and between them (the interpolants' ratio is monotone on each interval), for peaked,
+  // backward and isotropic (null) bands.
   std::vector<std::shared_ptr<const PhaseFunction>> phases = {
       std::make_shared<HenyeyGreensteinPhase>(0.95), std::make_shared<HenyeyGreensteinPhase>(0.5),
       std::make_shared<HenyeyGreensteinPhase>(-0.2), nullptr};
@@ -207,7 +207,7 @@ TEST(ForcedExitRoulette, PhaseRatioBoundsHoldAtEveryDirectionAndAreAttained) {
   ASSERT_TRUE(t.ok());
   const size_t K = phases.size();
   Rng rng(3, 0, 0);
-  std::vector<double> v(K), seen_lo(K * K, HUGE_VAL), seen_hi(K * K, 0);
+  std::vector<double> v(K), seen(K * K, HUGE_VAL);
   for (int i = 0; i < 200000; ++i) {
     const double mu = i < 1000 ? -1.0 + 2.0 * i / 999.0 : 2 * rng.Uniform() - 1;
     t->EvalAll(mu, v.data());
@@ -215,56 +215,75 @@ TEST(ForcedExitRoulette, PhaseRatioBoundsHoldAtEveryDirectionAndAreAttained) {
       for (size_t k = 0; k < K; ++k) {
         const double q = v[k] / v[h];
         ASSERT_GE(q, t->RatioMin(h)[k] * (1 - 1e-12)) << h << " " << k << " " << mu;
-        ASSERT_LE(q, t->RatioMax(h)[k] * (1 + 1e-12)) << h << " " << k << " " << mu;
-        seen_lo[h * K + k] = std::min(seen_lo[h * K + k], q);
-        seen_hi[h * K + k] = std::max(seen_hi[h * K + k], q);
+        seen[h * K + k] = std::min(seen[h * K + k], q);
       }
     }
   }
   for (size_t h = 0; h < K; ++h) {
     EXPECT_EQ(t->RatioMin(h)[h], 1.0);
-    EXPECT_EQ(t->RatioMax(h)[h], 1.0);
     for (size_t k = 0; k < K; ++k) {  // attained at mu = +-1, which the scan includes
-      EXPECT_NEAR(seen_lo[h * K + k] / t->RatioMin(h)[k], 1.0, 1e-9) << h << " " << k;
-      EXPECT_NEAR(seen_hi[h * K + k] / t->RatioMax(h)[k], 1.0, 1e-9) << h << " " << k;
+      EXPECT_NEAR(seen[h * K + k] / t->RatioMin(h)[k], 1.0, 1e-9) << h << " " << k;
     }
   }
 }
 
-TEST(ForcedExitRoulette, ForcedRatioBoundHoldsForEveryRatio) {
-  // max_i(a_i r_i rho_i) / sum_j r_j rho_j <= ForcedRatioBound(r, a, lo, hi) for any rho_i in
-  // [lo_i, hi_i] (random and extreme corners), and the bound is at most max a_i; an infinite hi
-  // makes that band's term a_i.
+TEST(ForcedExitRoulette, ForcedRatioBoundHoldsForEveryDirection) {
+  // max_i(a_i r_i p_i) / sum_j r_j p_j <= ForcedRatioBound(r, a, grp, gs) for every direction,
+  // lo_ij the least ratios p_j / p_i over the directions (random densities at 64 directions, some
+  // bands zero at some), grp their least per group of gs bands j; the bound is at least the one
+  // with every lo_ij (equal for groups of one), and attained when every ratio is 1.
   Rng rng(4, 0, 0);
-  for (int trial = 0; trial < 2000; ++trial) {
-    const size_t K = 1 + rng.UniformInt(40);
-    std::vector<double> r(K), a(K), lo(K), hi(K), rho(K);
+  for (int trial = 0; trial < 3000; ++trial) {
+    const size_t K = 1 + rng.UniformInt(40), D = 64;
+    std::vector<double> r(K), a(K), p(D * K), lo(K * K, HUGE_VAL);
     for (size_t k = 0; k < K; ++k) {
       r[k] = std::exp(8 * rng.Uniform() - 4);
       a[k] = rng.Uniform();
-      lo[k] = rng.Uniform() < 0.1 ? 0.0 : std::exp(-3 * rng.Uniform());
-      hi[k] = rng.Uniform() < 0.02 ? HUGE_VAL : lo[k] * std::exp(4 * rng.Uniform());
     }
-    const double bound = ForcedRatioBound(r.data(), a.data(), lo.data(), hi.data(), K);
-    double amax = 0;
-    for (double x : a) amax = std::max(amax, x);
-    ASSERT_LE(bound, amax * (1 + 1e-12));
-    for (int s = 0; s < 50; ++s) {
-      for (size_t k = 0; k < K; ++k) {
-        const double top = std::isinf(hi[k]) ? lo[k] + 1e6 : hi[k];
-        const double u = rng.Uniform();
-        rho[k] = s < 10 ? (u < 0.5 ? lo[k] : top) : lo[k] + u * (top - lo[k]);
+    for (size_t s = 0; s < D; ++s) {
+      for (size_t k = 0; k < K; ++k) p[s * K + k] = rng.Uniform() < 0.02 ? 0.0 : std::exp(3 * rng.Uniform());
+    }
+    for (size_t s = 0; s < D; ++s)
+      for (size_t i = 0; i < K; ++i)
+        if (p[s * K + i] > 0)
+          for (size_t j = 0; j < K; ++j) lo[i * K + j] = std::min(lo[i * K + j], p[s * K + j] / p[s * K + i]);
+    for (size_t i = 0; i < K; ++i) {
+      for (size_t j = 0; j < K; ++j) {
+        if (std::isinf(lo[i * K + j])) lo[i * K + j] = 0;
       }
+      lo[i * K + i] = 1;
+    }
+    const size_t gs = 1 + trial % 6, ng = (K + gs - 1) / gs;
+    std::vector<double> grp(ng * K, HUGE_VAL);
+    for (size_t i = 0; i < K; ++i)
+      for (size_t j = 0; j < K; ++j) grp[(j / gs) * K + i] = std::min(grp[(j / gs) * K + i], lo[i * K + j]);
+    std::vector<double> own(K);
+    for (size_t i = 0; i < K; ++i) own[i] = grp[(i / gs) * K + i];
+    const double bound = ForcedRatioBound(r.data(), a.data(), grp.data(), own.data(), gs, K);
+    double full = 0;  // with every lo_ij (the grouped bound is looser)
+    for (size_t i = 0; i < K; ++i) {
+      double den = 0;
+      for (size_t j = 0; j < K; ++j) den += r[j] * lo[i * K + j];
+      full = std::max(full, a[i] * r[i] / den);
+    }
+    ASSERT_GE(bound, full * (1 - 1e-12)) << trial;
+    if (gs == 1) {
+      ASSERT_NEAR(bound / full, 1.0, 1e-12) << trial;
+    }
+    for (size_t s = 0; s < D; ++s) {
       double mx = 0, sum = 0;
       for (size_t k = 0; k < K; ++k) {
-        mx = std::max(mx, a[k] * r[k] * rho[k]);
-        sum += r[k] * rho[k];
+        mx = std::max(mx, a[k] * r[k] * p[s * K + k]);
+        sum += r[k] * p[s * K + k];
       }
       if (sum > 0) {
         ASSERT_LE(mx / sum, bound * (1 + 1e-12)) << trial << " " << s;
       }
     }
   }
+  // Attained: identical densities (every ratio 1) give max a_i r_i / sum r.
+  const double r[3] = {1, 2, 3}, a[3] = {0.9, 0.5, 0.4}, ones[9] = {1, 1, 1, 1, 1, 1, 1, 1, 1};
+  EXPECT_DOUBLE_EQ(ForcedRatioBound(r, a, ones, ones, 2, 3), 1.2 / 6);
 }
 
 TEST(ForcedExitRoulette, MinDistanceToWallIsBelowEveryWallDistance) {
@@ -310,6 +329,8 @@ TEST(ForcedExitRoulette, AbsorptionBookkeepingAgreesWithTheTallyWithTheRoulette)
     const double s = std::hypot(f.absorbed_se, f.absorbed_tallied_se);
     ASSERT_GT(s, 0.0);
     EXPECT_LT(std::abs(f.absorbed - f.absorbed_tallied), 4 * s) << f.alpha_lo_deg << " " << f.wavelength_nm;
+    std::printf("  alpha %.0f-%.0f, %.0f nm: A %.5f (1 - R - T) vs %.5f (tallied), z = %.2f\n", f.alpha_lo_deg,
+                f.alpha_hi_deg, f.wavelength_nm, f.absorbed, f.absorbed_tallied, (f.absorbed - f.absorbed_tallied) / s);
   }
 }
 
