@@ -144,7 +144,9 @@ StatusOr<JobOutputs> RunJobInProcess(const PreparedJob& job, int threads = 1);
 // thread-engine 2: the one transport walk (core/transport/walk.h) and tally roulette change the
 // random sequence, so results of version 1 must not be served. thread-engine 3: the per-band
 // kernels (core/thread/band_math: own exp, last-bit changes) and the forced-exit roulette before
-// the per-band work (another random sequence, same expectation).
-inline constexpr char kServiceModelVersion[] = "weft 0.1.0 thread-engine 3; weftd tasks 1";
+// the per-band work (another random sequence, same expectation). thread-engine 4: the
+// collision-level forced-exit roulette (one draw per collision before its forced directions) and
+// the beam estimator's polar inclination window (other samples, same expectation).
+inline constexpr char kServiceModelVersion[] = "weft 0.1.0 thread-engine 4; weftd tasks 1";
 
 }  // namespace weft::server
