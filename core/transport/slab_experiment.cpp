@@ -96,6 +96,14 @@ struct SlabSource {
         EnterThroughSurface(&beam, kUp, spec.n_above, spec.n, TransportMode::kWeighted, rng);
     beam_r = e.reflected;  // Fresnel R of the beam
     beam_enters = e.entered;
+    // Emit's photon when it draws nothing: collimated light that enters, weighted (the split is
+    // fixed) or analog with no specular reflection (the coin is not drawn).
+    if (collimated && beam_enters && (weighted || !(beam_r > 0))) {
+      fresh.d = beam.d;
+      fresh.w = weighted ? beam.w : 1.0;
+      fresh_reflected = weighted ? beam_r : 0.0;
+      draws_nothing = true;
+    }
   }
   // A new photon in *ph, entered (or not) through the top; returns the entry.
   [[gnu::always_inline]] EntryResult Emit(Photon* ph, Rng& rng) const {
@@ -128,6 +136,9 @@ struct SlabSource {
   Photon beam;
   double beam_r = 0;
   bool beam_enters = false;
+  Photon fresh;                // with draws_nothing: the photon Emit gives (p = 0, n_scatter 0)
+  double fresh_reflected = 0;  // and its entry's reflected weight
+  bool draws_nothing = false;
   bool collimated, weighted;
   double n_above, n;
   TransportMode mode;
@@ -147,11 +158,7 @@ struct SlabLane {
       const EntryResult entry = source_.Emit(&ph, rng);
       tally_->r_specular.Add(entry.reflected);
       if (entry.entered) {
-        --left_;
-        sink.r_specular = entry.reflected;
-        sink.absorbed = sink.roulette = 0;
-        steps = 0;
-        path.Begin();
+        Begin(entry.reflected);
         return true;
       }
       counters.CountEnd(0);  // reflected at entry (its absorption and roulette are 0)
@@ -162,6 +169,30 @@ struct SlabLane {
     path.Flush();
     tally_->absorbed.Add(sink.absorbed);
     if (sink.roulette != 0) tally_->roulette.Add(sink.roulette);
+  }
+  // The 4-lane walk's matched-wall restart (walk_x4.h, MatchedWallRestart): the photon with
+  // weight w, n_scatter scatterings and absorbed sum `absorbed` leaves through the top (or
+  // bottom) wall of matched index: CrossWall's OnWall and Exit (the sink reads the weight, the
+  // scattering count and the surface), Finish, and Start's Emit when it draws nothing - the same
+  // tally additions in the same order. False (nothing changed) when no photon is left.
+  [[gnu::always_inline]] bool RestartAtMatchedWall(bool top, double w, int n_scatter,
+                                                   double absorbed) {
+    if (left_ == 0) return false;
+    ph.w = w;
+    ph.n_scatter = n_scatter;
+    sink.absorbed = absorbed;
+    path.OnWall(0.0);
+    BoundaryHit hit;
+    hit.surface = top ? SlabGeometry::kTop : SlabGeometry::kBottom;
+    path.Exit(ph.p, ph.d, hit, ph.d);
+    Finish();
+    ph = source_.fresh;
+    tally_->r_specular.Add(source_.fresh_reflected);
+    Begin(source_.fresh_reflected);
+    return true;
+  }
+  const Photon* restart_photon() const {
+    return source_.draws_nothing ? &source_.fresh : nullptr;
   }
 
   Vec3& pos() { return ph.p; }
@@ -175,6 +206,15 @@ struct SlabLane {
   int64_t steps = 0;
 
  private:
+  // The entered photon's history starts (reflected: its entry's specular weight).
+  [[gnu::always_inline]] void Begin(double reflected) {
+    --left_;
+    sink.r_specular = reflected;
+    sink.absorbed = sink.roulette = 0;
+    steps = 0;
+    path.Begin();
+  }
+
   const SlabSource& source_;
   SlabTally* const tally_;
   uint64_t left_;

@@ -51,6 +51,7 @@
 #pragma once
 
 #include <bit>
+#include <concepts>
 #include <cmath>
 #include <cstdint>
 #include <cstring>
@@ -176,6 +177,18 @@ struct State {
 
 }  // namespace x4_internal
 
+// A lane that can end a photon at a matched wall and start its next one without leaving the
+// vector state (the slab's SlabLane): RestartAtMatchedWall(top, w, n_scatter, absorbed) tallies
+// the photon that leaves through the top (or bottom) wall of matched index with that weight,
+// scattering count and absorbed sum exactly as CrossWall's exit, Finish and Start would, and
+// starts the next photon, when that photon starts without a draw as *restart_photon() (nullptr:
+// never); it returns false, changing nothing, when it cannot (no photon left).
+template <class Lane>
+concept MatchedWallRestart = requires(Lane& l, bool top, double w, int n, double ab) {
+  { l.RestartAtMatchedWall(top, w, n, ab) } -> std::same_as<bool>;
+  { l.restart_photon() } -> std::same_as<const Photon*>;
+};
+
 // Runs every photon of the four lanes (lanes[0..3], generators rngs[0..3], updated at the end).
 // All lanes share one slab, medium and options (their paths are built by one Tracer).
 template <class Lane>
@@ -195,6 +208,12 @@ template <class Lane>
   const D4 threshold = Splat(path.roulette_threshold());
   const I4 max_scatterings = SplatI(path.max_scatterings()), step_cap = SplatI(max_steps);
 
+  // Matched-index walls whose photons the lanes end and restart in place (see above).
+  const Photon* fresh = nullptr;
+  if constexpr (MatchedWallRestart<Lane>) fresh = lanes[0]->restart_photon();
+  const bool matched_top = geom.n_above() == geom.n_inside();
+  const bool matched_bottom = geom.n_below() == geom.n_inside();
+
   State st;
   unsigned live = 0;
   I4 live4 = SplatI(0);
@@ -211,6 +230,7 @@ template <class Lane>
       Rng4 r = r0;
       // Free path (SampleExponential's fast path) and the slab's walls (SlabGeometry).
       const U4 b1 = Next(r);
+      const Rng4 r1 = r;  // the generators after the free path's draw (a wall lane's)
       const U4 layer = b1 & 0xffull;
       const D4 u = Below53ToDouble(b1 >> 11) * Splat(0x1.0p-53);
       const I4 fast = u < Gather(zt.ratio, layer);
@@ -276,7 +296,38 @@ template <class Lane>
       const unsigned bits = Bits(ok, wall);
       unsigned at_wall = bits >> 4;
       unsigned scalar = live & ~(bits & 15u) & ~at_wall;
-      // At a wall: exit (matched index, refraction) or reflection, per lane by the walk's
+      // At a matched wall, when the lane's next photon starts without a draw: the photon
+      // leaves unchanged (CrossWall's first case; the slab's tally needs neither the exit point
+      // nor the direction), the lane tallies it and restarts, and the new photon's state goes
+      // into the vectors below, its generator advanced by the free path's one draw.
+      unsigned restarted = 0;
+      if constexpr (MatchedWallRestart<Lane>) {
+        if (fresh) {
+          for (unsigned m = at_wall; m; m &= m - 1) {
+            const int i = __builtin_ctz(m);
+            const bool top = pre.dz[i] > 0;
+            if ((top ? matched_top : matched_bottom) &&
+                lanes[i]->RestartAtMatchedWall(top, pre.w[i], static_cast<int>(pre.n_scatter[i]),
+                                               pre.absorbed[i])) {
+              restarted |= 1u << i;
+            }
+          }
+          if (restarted) {
+            at_wall &= ~restarted;
+            const I4 q = -((SplatI(restarted) >> I4{0, 1, 2, 3}) & 1);
+            const I4 zero_i = SplatI(0);
+            st.px = Select(q, zero, st.px), st.py = Select(q, zero, st.py);
+            st.pz = Select(q, zero, st.pz);
+            st.dx = Select(q, Splat(fresh->d.x), st.dx), st.dy = Select(q, Splat(fresh->d.y), st.dy);
+            st.dz = Select(q, Splat(fresh->d.z), st.dz);
+            st.w = Select(q, Splat(fresh->w), st.w), st.absorbed = Select(q, zero, st.absorbed);
+            st.n_scatter = Select(q, zero_i, st.n_scatter), st.steps = Select(q, zero_i, st.steps);
+            st.s0 = Select(q, r1.s0, st.s0), st.s1 = Select(q, r1.s1, st.s1);
+            st.s2 = Select(q, r1.s2, st.s2), st.s3 = Select(q, r1.s3, st.s3);
+          }
+        }
+      }
+      // Other walls: exit (matched index, refraction) or reflection, per lane by the walk's
       // CrossWall (walk.h); an ended photon is tallied and the lane's next one starts.
       while (at_wall) {
         const int i = __builtin_ctz(at_wall);

@@ -149,6 +149,7 @@ const Case kCases[] = {
     {"semi_infinite_n1.5", INFINITY, 1.5, 1.0, 1.0, 9.0, 1.0, 0.5},
     {"semi_infinite_matched", INFINITY, 1.0, 1.0, 1.0, 9.0, 1.0, -0.3},
     {"clear", 1.0, 1.4, 1.4, 1.0, 0.0, 0.0, 0.0},  // top matched: no photon is trapped
+    {"top_matched_bottom_not", 0.5, 1.4, 1.4, 1.0, 20.0, 2.0, 0.8},
 };
 
 TEST(WalkX4, StepsEachPhotonExactlyAsWalkDoes) {
@@ -246,6 +247,9 @@ bool SameTally(const SlabTally& a, const SlabTally& b) {
   }
   return SameBits(a.r_cross, b.r_cross) && a.counters.events == b.counters.events &&
          a.counters.photons == b.counters.photons &&
+         a.counters.scatterings == b.counters.scatterings &&
+         a.counters.max_order == b.counters.max_order &&
+         a.counters.internal_reflections == b.counters.internal_reflections &&
          a.counters.boundary_hits == b.counters.boundary_hits &&
          a.counters.order_histogram == b.counters.order_histogram;
 }
