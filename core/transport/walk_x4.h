@@ -56,6 +56,7 @@
 #include <cstdint>
 #include <cstring>
 #include <type_traits>
+#include <utility>
 
 #include "core/base/math.h"
 #include "core/base/rng.h"
@@ -214,19 +215,25 @@ template <class Lane>
   const bool matched_top = geom.n_above() == geom.n_inside();
   const bool matched_bottom = geom.n_below() == geom.n_inside();
 
-  State st;
+  const D4 fresh_dx = Splat(fresh ? fresh->d.x : 0.0), fresh_dy = Splat(fresh ? fresh->d.y : 0.0);
+  const D4 fresh_dz = Splat(fresh ? fresh->d.z : 0.0), fresh_w = Splat(fresh ? fresh->w : 0.0);
+
+  // The state before the step (*st) and after it (*nx), swapped after every step.
+  State states[2];
+  State* st = &states[0];
+  State* nx = &states[1];
   unsigned live = 0;
   I4 live4 = SplatI(0);
   for (int i = 0; i < 4; ++i) {  // (a lane's generator goes back to rngs[i] when it ends)
     if (lanes[i]->Start(rngs[i])) live |= 1u << i, live4[i] = -1;
-    st.Put(i, *lanes[i], rngs[i]);
+    st->Put(i, *lanes[i], rngs[i]);
   }
   while (live) {
     if (vector_steps) {
-      const D4 px = st.px, py = st.py, pz = st.pz, dx = st.dx, dy = st.dy, dz = st.dz;
-      const D4 w = st.w, ab = st.absorbed;
-      const I4 n_scatter = st.n_scatter, steps = st.steps;
-      const Rng4 r0{st.s0, st.s1, st.s2, st.s3};
+      const D4 px = st->px, py = st->py, pz = st->pz, dx = st->dx, dy = st->dy, dz = st->dz;
+      const D4 w = st->w, ab = st->absorbed;
+      const I4 n_scatter = st->n_scatter, steps = st->steps;
+      const Rng4 r0{st->s0, st->s1, st->s2, st->s3};
       Rng4 r = r0;
       // Free path (SampleExponential's fast path) and the slab's walls (SlabGeometry).
       const U4 b1 = Next(r);
@@ -288,52 +295,45 @@ template <class Lane>
                ndz = sz * c + tz * ss + dz * mu;
       // The lanes at a wall: the free path (the fast ziggurat path) ends beyond it.
       const I4 wall = fast & ~collides & (t < inf) & live4 & (steps < step_cap);
-      // Keep every lane's new state; the lanes whose step was not the common one are put back
-      // from `pre` and stepped in scalar code below.
-      const State pre{px, py, pz, dx, dy, dz, w, ab, n_scatter, steps, r0.s0, r0.s1, r0.s2, r0.s3};
-      st = State{qx, qy, qz, ndx, ndy, ndz, w_new, ab_new, n_scatter + 1, steps + 1,
-                 r.s0, r.s1, r.s2, r.s3};
       const unsigned bits = Bits(ok, wall);
       unsigned at_wall = bits >> 4;
       unsigned scalar = live & ~(bits & 15u) & ~at_wall;
       // At a matched wall, when the lane's next photon starts without a draw: the photon
       // leaves unchanged (CrossWall's first case; the slab's tally needs neither the exit point
       // nor the direction), the lane tallies it and restarts, and the new photon's state goes
-      // into the vectors below, its generator advanced by the free path's one draw.
+      // into the vectors, its generator advanced by the free path's one draw.
       unsigned restarted = 0;
       if constexpr (MatchedWallRestart<Lane>) {
         if (fresh) {
           for (unsigned m = at_wall; m; m &= m - 1) {
             const int i = __builtin_ctz(m);
-            const bool top = pre.dz[i] > 0;
+            const bool top = dz[i] > 0;
             if ((top ? matched_top : matched_bottom) &&
-                lanes[i]->RestartAtMatchedWall(top, pre.w[i], static_cast<int>(pre.n_scatter[i]),
-                                               pre.absorbed[i])) {
+                lanes[i]->RestartAtMatchedWall(top, w[i], static_cast<int>(n_scatter[i]), ab[i])) {
               restarted |= 1u << i;
             }
           }
-          if (restarted) {
-            at_wall &= ~restarted;
-            const I4 q = -((SplatI(restarted) >> I4{0, 1, 2, 3}) & 1);
-            const I4 zero_i = SplatI(0);
-            st.px = Select(q, zero, st.px), st.py = Select(q, zero, st.py);
-            st.pz = Select(q, zero, st.pz);
-            st.dx = Select(q, Splat(fresh->d.x), st.dx), st.dy = Select(q, Splat(fresh->d.y), st.dy);
-            st.dz = Select(q, Splat(fresh->d.z), st.dz);
-            st.w = Select(q, Splat(fresh->w), st.w), st.absorbed = Select(q, zero, st.absorbed);
-            st.n_scatter = Select(q, zero_i, st.n_scatter), st.steps = Select(q, zero_i, st.steps);
-            st.s0 = Select(q, r1.s0, st.s0), st.s1 = Select(q, r1.s1, st.s1);
-            st.s2 = Select(q, r1.s2, st.s2), st.s3 = Select(q, r1.s3, st.s3);
-          }
+          at_wall &= ~restarted;
         }
       }
+      // Every lane's new state (a restarted lane's new photon); the lanes whose step was not
+      // the common one are put back from *st and stepped in scalar code below.
+      const I4 q = -((SplatI(restarted) >> I4{0, 1, 2, 3}) & 1);
+      const I4 zero_i = SplatI(0);
+      *nx = State{Select(q, zero, qx),          Select(q, zero, qy),
+                  Select(q, zero, qz),          Select(q, fresh_dx, ndx),
+                  Select(q, fresh_dy, ndy),     Select(q, fresh_dz, ndz),
+                  Select(q, fresh_w, w_new),    Select(q, zero, ab_new),
+                  Select(q, zero_i, n_scatter + 1), Select(q, zero_i, steps + 1),
+                  Select(q, r1.s0, r.s0),       Select(q, r1.s1, r.s1),
+                  Select(q, r1.s2, r.s2),       Select(q, r1.s3, r.s3)};
       // Other walls: exit (matched index, refraction) or reflection, per lane by the walk's
       // CrossWall (walk.h); an ended photon is tallied and the lane's next one starts.
       while (at_wall) {
         const int i = __builtin_ctz(at_wall);
         at_wall &= at_wall - 1;
         Lane& lane = *lanes[i];
-        Rng rng = pre.Get(i, lane);
+        Rng rng = st->Get(i, lane);
         rng.NextU64();  // the step's free-path draw (one: the fast path)
         const BoundaryHit hit = geom.Exit(lane.ph.p, lane.ph.d);
         if (CrossWall(geom, lane.path, lane.ph.p, lane.ph.d, hit, rng)) {
@@ -342,7 +342,7 @@ template <class Lane>
           lane.Finish();
           if (!lane.Start(rng)) live &= ~(1u << i), live4[i] = 0, rngs[i] = rng;
         }
-        st.Put(i, lane, rng);
+        nx->Put(i, lane, rng);
       }
       // The other steps: WalkStep per lane (StepLane: also the end of a history and the
       // refill).
@@ -350,17 +350,18 @@ template <class Lane>
         const int i = __builtin_ctz(scalar);
         scalar &= scalar - 1;
         Lane& lane = *lanes[i];
-        Rng rng = pre.Get(i, lane);
+        Rng rng = st->Get(i, lane);
         if (!StepLane(geom, lane, rng, max_steps)) live &= ~(1u << i), live4[i] = 0, rngs[i] = rng;
-        st.Put(i, lane, rng);
+        nx->Put(i, lane, rng);
       }
+      std::swap(st, nx);
     } else {
       for (int i = 0; i < 4; ++i) {  // no vector steps: WalkStep per lane
         if (!(live >> i & 1)) continue;
         Lane& lane = *lanes[i];
-        Rng rng = st.Get(i, lane);
+        Rng rng = st->Get(i, lane);
         if (!StepLane(geom, lane, rng, max_steps)) live &= ~(1u << i), live4[i] = 0, rngs[i] = rng;
-        st.Put(i, lane, rng);
+        st->Put(i, lane, rng);
       }
     }
   }
