@@ -18,9 +18,12 @@
 // reflection or refraction, total internal reflection) from its state before the step, its
 // generator advanced by the one draw; when the photon ended it is tallied (Finish) and the
 // lane's next photon starts (Start, the refill) at once, so all four lanes stay busy until their
-// sequences run out. Every other step (the ziggurat's slow path and tail, roulette, analog
-// absorption, the caps) runs from the lane's state before the step by StepLane (walk_pair.h),
-// i.e. WalkStep itself, with the lane's own path and generator.
+// sequences run out. The common case of that, a wall of matched index when the lane's next
+// photon starts without a draw (a Lane with MatchedWallRestart, e.g. collimated light), stays
+// in the vectors: the lane tallies the photon as CrossWall's exit, Finish and Start would, and
+// the new photon's state is selected into the new state. Every other step (the ziggurat's slow
+// path and tail, roulette, analog absorption, the caps) runs from the lane's state before the
+// step by StepLane (walk_pair.h), i.e. WalkStep itself, with the lane's own path and generator.
 //
 // Same bits: the vector code does the same IEEE operations (+, -, *, /, sqrt, compares, selects)
 // in the same order on the same values as the scalar code, in every lane (the build has
