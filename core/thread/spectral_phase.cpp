@@ -184,17 +184,8 @@ SpectralPhaseTable::Rows SpectralPhaseTable::RowsAt(size_t b, double mu, size_t 
 
 void SpectralPhaseTable::SampleBatch(size_t b, const double* u, size_t count, double* mu,
                                      uint32_t* lo) const {
-  const size_t n = mus_.size();
-  const uint32_t* guide = &cdf_guide_[b * (kCdfGuide + 1)];
-  const SampleNode* nodes = &snodes_[b * n];
-  auto bin = [](double x) {
-    return std::min(kCdfGuide - 1, static_cast<size_t>(std::max(0.0, x) * static_cast<double>(kCdfGuide)));
-  };
-  for (size_t i = 0; i < count; ++i) __builtin_prefetch(&guide[bin(u[i])]);
-  for (size_t i = 0; i < count; ++i) {
-    const uint32_t g = guide[bin(u[i])];
-    __builtin_prefetch(&nodes[g == 0 ? 0 : std::min<size_t>(g - 1, n - 2)]);
-  }
+  for (size_t i = 0; i < count; ++i) PrefetchGuide(b, u[i]);
+  for (size_t i = 0; i < count; ++i) __builtin_prefetch(&snodes_[b * mus_.size() + GuessedNode(b, u[i])]);
   for (size_t i = 0; i < count; ++i) {
     size_t l;
     mu[i] = SampleAt(b, u[i], &l);
@@ -204,23 +195,8 @@ void SpectralPhaseTable::SampleBatch(size_t b, const double* u, size_t count, do
 
 void SpectralPhaseTable::SampleRowsBatch(size_t b, const double* u, size_t count, double* mu,
                                          Rows* rows) const {
-  const size_t n = mus_.size();
-  const uint32_t* guide = &cdf_guide_[b * (kCdfGuide + 1)];
-  const SampleNode* nodes = &snodes_[b * n];
-  auto bin = [](double x) {
-    return std::min(kCdfGuide - 1, static_cast<size_t>(std::max(0.0, x) * static_cast<double>(kCdfGuide)));
-  };
-  for (size_t i = 0; i < count; ++i) __builtin_prefetch(&guide[bin(u[i])]);
-  for (size_t i = 0; i < count; ++i) {
-    const uint32_t g = guide[bin(u[i])];
-    const size_t lo = g == 0 ? 0 : std::min<size_t>(g - 1, n - 2);  // the node if the bin holds none
-    __builtin_prefetch(&nodes[lo]);
-    // Both rows (2 K doubles, contiguous), every cache line of them.
-    const char* row = reinterpret_cast<const char*>(&values_[lo * bands_]);
-    const size_t bytes = 2 * bands_ * sizeof(double);
-    for (size_t off = 0; off < bytes; off += 64) __builtin_prefetch(row + off);
-    __builtin_prefetch(row + bytes - 1);
-  }
+  for (size_t i = 0; i < count; ++i) PrefetchGuide(b, u[i]);
+  for (size_t i = 0; i < count; ++i) PrefetchNode(b, u[i]);  // the node and both rows
   for (size_t i = 0; i < count; ++i) mu[i] = SampleRows(b, u[i], &rows[i]);
 }
 
@@ -230,8 +206,7 @@ double SpectralPhaseTable::SampleAt(size_t b, double u, size_t* lo_out) const {
   // Guide bin j = floor(u kCdfGuide) (exact: a power of 2); the first CDF node > u lies in
   // [guide[j], guide[j + 1]].
   const uint32_t* guide = &cdf_guide_[b * (kCdfGuide + 1)];
-  const size_t j =
-      std::min(kCdfGuide - 1, static_cast<size_t>(std::max(0.0, u) * static_cast<double>(kCdfGuide)));
+  const size_t j = GuideBin(u);
   size_t lo = static_cast<size_t>(
       std::upper_bound(nodes + guide[j], nodes + guide[j + 1], u,
                        [](double x, const SampleNode& sn) { return x < sn.cdf; }) -

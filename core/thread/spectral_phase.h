@@ -75,8 +75,7 @@ class SpectralPhaseTable {
   // the rows the sample will most likely use (those of a guide bin that holds no node).
   void PrefetchGuide(size_t b, double u) const { __builtin_prefetch(&cdf_guide_[b * (kCdfGuide + 1) + GuideBin(u)]); }
   void PrefetchNode(size_t b, double u) const {
-    const uint32_t g = cdf_guide_[b * (kCdfGuide + 1) + GuideBin(u)];
-    const size_t lo = g == 0 ? 0 : std::min<size_t>(g - 1, mus_.size() - 2);
+    const size_t lo = GuessedNode(b, u);
     __builtin_prefetch(&snodes_[b * mus_.size() + lo]);
     PrefetchRows(lo);
   }
@@ -128,6 +127,12 @@ class SpectralPhaseTable {
   std::vector<double> own_group_ratio_min_;
   static size_t GuideBin(double u) {
     return std::min(kCdfGuide - 1, static_cast<size_t>(std::max(0.0, u) * static_cast<double>(kCdfGuide)));
+  }
+  // The interval a sample of u most likely lands in (its guide entry's node; exact when the
+  // guide bin holds no node): what the batch samplers prefetch.
+  size_t GuessedNode(size_t b, double u) const {
+    const uint32_t g = cdf_guide_[b * (kCdfGuide + 1) + GuideBin(u)];
+    return g == 0 ? 0 : std::min<size_t>(g - 1, mus_.size() - 2);
   }
   std::vector<double> g_;
   double g_error_ = 0;

@@ -325,6 +325,15 @@ class ThreadTracer::Path {
     return true;
   }
 
+  // The random numbers of n forced directions, in the walk's order: u (the hero's phase sample)
+  // then the azimuth, per direction.
+  static void DrawForcedDirections(Rng& rng, int n, double* u, CosSin* phi) {
+    for (int i = 0; i < n; ++i) {
+      u[i] = rng.Uniform();
+      phi[i] = SampleAzimuth(rng);
+    }
+  }
+
   // The M forced exits of the collision at p (incoming direction d), without roulette: directions
   // from the hero's phase function (drawn kBatch at a time, their table reads overlapped), each
   // followed straight to the wall and its refracted part tallied (file comment).
@@ -335,10 +344,7 @@ class ThreadTracer::Path {
     SpectralPhaseTable::Rows rows[kBatch];
     for (int m = 0; m < forced_exits_; m += kBatch) {
       const int nb = std::min(kBatch, forced_exits_ - m);
-      for (int i = 0; i < nb; ++i) {
-        u[i] = rng.Uniform();
-        phi[i] = SampleAzimuth(rng);
-      }
+      DrawForcedDirections(rng, nb, u, phi);
       t_.phase_.SampleRowsBatch(hero_, u, static_cast<size_t>(nb), mu, rows);
       for (int i = 0; i < nb; ++i) {
         const Vec3 fd = RotateDirection(d, mu[i], phi[i].c, phi[i].s);
@@ -386,10 +392,7 @@ class ThreadTracer::Path {
     Kept kept[kBatch];
     for (int m = 0; m < forced_exits_; m += kBatch) {
       const int nb = std::min(kBatch, forced_exits_ - m);
-      for (int i = 0; i < nb; ++i) {
-        u[i] = rng.Uniform();
-        phi[i] = SampleAzimuth(rng);
-      }
+      DrawForcedDirections(rng, nb, u, phi);
       t_.phase_.SampleBatch(hero_, u, static_cast<size_t>(nb), mu, lo);
       int nk = 0;
       for (int i = 0; i < nb; ++i) {
