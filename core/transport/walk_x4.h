@@ -133,11 +133,11 @@ struct Rng4 {
 // Rng is four 64-bit words (trivially copyable): moved in and out of the vectors by memcpy.
 static_assert(std::is_trivially_copyable_v<Rng> && sizeof(Rng) == 4 * sizeof(uint64_t));
 
-// a where the mask m is set, else b: bitwise (GCC's vector ?: goes through memory here).
+// a where the mask m is set (all ones), else b (m all zeros): GCC's vector ?:, one vblendvpd
+// under AVX2 (the bitwise (a & m) | (b & ~m) it replaces was three instructions; same bits).
 template <class V>
 [[gnu::always_inline]] inline V Select(const I4& m, const V& a, const V& b) {
-  const U4 mu = std::bit_cast<U4>(m);
-  return std::bit_cast<V>((std::bit_cast<U4>(a) & mu) | (std::bit_cast<U4>(b) & ~mu));
+  return m ? a : b;
 }
 
 // The four lanes' walk state, lane i in element i of every vector.
