@@ -174,7 +174,9 @@ struct SlabLane {
   // weight w, n_scatter scatterings and absorbed sum `absorbed` leaves through the top (or
   // bottom) wall of matched index: CrossWall's OnWall and Exit (the sink reads the weight, the
   // scattering count and the surface), Finish, and Start's Emit when it draws nothing - the same
-  // tally additions in the same order. False (nothing changed) when no photon is left.
+  // tally additions in the same order. False (nothing changed) when no photon is left. The new
+  // photon's state (ph, absorbed(), steps) is the walk's to hold (its vectors; it puts them back
+  // before any scalar step), so only what the walk does not hold is set here.
   [[gnu::always_inline]] bool RestartAtMatchedWall(bool top, double w, int n_scatter,
                                                    double absorbed) {
     if (left_ == 0) return false;
@@ -186,9 +188,12 @@ struct SlabLane {
     hit.surface = top ? SlabGeometry::kTop : SlabGeometry::kBottom;
     path.Exit(ph.p, ph.d, hit, ph.d);
     Finish();
-    ph = source_.fresh;
+    ph.n_scatter = source_.fresh.n_scatter;  // (0: path.Begin's starting order)
     tally_->r_specular.Add(source_.fresh_reflected);
-    Begin(source_.fresh_reflected);
+    --left_;
+    sink.r_specular = source_.fresh_reflected;
+    sink.roulette = 0;
+    path.Begin();
     return true;
   }
   const Photon* restart_photon() const {

@@ -53,6 +53,7 @@
 // Thread safety: touches only its arguments.
 #pragma once
 
+#include <algorithm>
 #include <bit>
 #include <concepts>
 #include <cmath>
@@ -140,21 +141,42 @@ template <class V>
   return m ? a : b;
 }
 
-// The four lanes' walk state, lane i in element i of every vector.
+// The lanes' step cap and scattering cap as one bound on n_scatter: a vector step adds one to
+// both a lane's step count and its n_scatter, so steps - n_scatter stays fixed while the lane
+// is in the vectors, and "steps < max_steps and n_scatter < max_scatterings" is
+// "n_scatter < limit" there. Set whenever a lane's state goes into the vectors (one buffer:
+// the vector step leaves it unchanged). A lane at its scattering cap also takes its wall steps
+// in scalar code then (WalkStep: the same step).
+struct Caps {
+  I4 limit;   // a vector step (or a wall in vector code) iff n_scatter < limit; INT64_MIN: ended
+  I4 offset;  // steps - n_scatter
+  int64_t max_scatterings, max_steps;
+
+  // Lane i at n scatterings after `steps` steps.
+  void Set(int i, int64_t n, int64_t steps) {
+    offset[i] = steps - n;
+    const int64_t left = max_steps - steps;  // steps before the cap (n < 2^31: no overflow)
+    limit[i] = left >= max_scatterings ? max_scatterings : std::min(max_scatterings, n + left);
+  }
+  void End(int i) { limit[i] = INT64_MIN; }
+};
+
+// The four lanes' walk state, lane i in element i of every vector (their step counts are
+// n_scatter + Caps::offset).
 struct State {
   D4 px, py, pz, dx, dy, dz, w, absorbed;
-  I4 n_scatter, steps;
+  I4 n_scatter;
   U4 s0, s1, s2, s3;  // the generators' words
 
   template <class Lane>
-  void Put(int i, Lane& lane, const Rng& rng) {
+  void Put(int i, Lane& lane, const Rng& rng, Caps& caps) {
     const Photon& ph = lane.ph;
     px[i] = ph.p.x, py[i] = ph.p.y, pz[i] = ph.p.z;
     dx[i] = ph.d.x, dy[i] = ph.d.y, dz[i] = ph.d.z;
     w[i] = ph.w;
     absorbed[i] = lane.absorbed();
     n_scatter[i] = ph.n_scatter;
-    steps[i] = lane.steps;
+    caps.Set(i, ph.n_scatter, lane.steps);
     uint64_t words[4];
     std::memcpy(words, &rng, sizeof(words));
     s0[i] = words[0], s1[i] = words[1], s2[i] = words[2], s3[i] = words[3];
@@ -167,14 +189,14 @@ struct State {
   }
   // Lane i's state back into the lane; returns its generator.
   template <class Lane>
-  Rng Get(int i, Lane& lane) const {
+  Rng Get(int i, Lane& lane, const Caps& caps) const {
     Photon& ph = lane.ph;
     ph.p = {px[i], py[i], pz[i]};
     ph.d = {dx[i], dy[i], dz[i]};
     ph.w = w[i];
     lane.absorbed() = absorbed[i];
     ph.n_scatter = static_cast<int>(n_scatter[i]);
-    lane.steps = steps[i];
+    lane.steps = n_scatter[i] + caps.offset[i];
     return GetRng(i);
   }
 };
@@ -186,7 +208,9 @@ struct State {
 // the photon that leaves through the top (or bottom) wall of matched index with that weight,
 // scattering count and absorbed sum exactly as CrossWall's exit, Finish and Start would, and
 // starts the next photon, when that photon starts without a draw as *restart_photon() (nullptr:
-// never); it returns false, changing nothing, when it cannot (no photon left).
+// never); it returns false, changing nothing, when it cannot (no photon left). The walk holds
+// the new photon's state (the lane's ph, absorbed() and steps are the walk's to set: it puts
+// them back before any scalar step of the lane).
 template <class Lane>
 concept MatchedWallRestart = requires(Lane& l, bool top, double w, int n, double ab) {
   { l.RestartAtMatchedWall(top, w, n, ab) } -> std::same_as<bool>;
@@ -210,7 +234,9 @@ template <class Lane>
   const D4 inv_sigma_t = Splat(path.inv_sigma_t()), albedo = Splat(path.albedo());
   const D4 one_minus_albedo = Splat(1.0 - path.albedo());
   const D4 threshold = Splat(path.roulette_threshold());
-  const I4 max_scatterings = SplatI(path.max_scatterings()), step_cap = SplatI(max_steps);
+  Caps caps;
+  caps.max_scatterings = path.max_scatterings();
+  caps.max_steps = max_steps;
 
   // Matched-index walls whose photons the lanes end and restart in place (see above).
   const Photon* fresh = nullptr;
@@ -226,16 +252,21 @@ template <class Lane>
   State* st = &states[0];
   State* nx = &states[1];
   unsigned live = 0;
-  I4 live4 = SplatI(0);
   for (int i = 0; i < 4; ++i) {  // (a lane's generator goes back to rngs[i] when it ends)
-    if (lanes[i]->Start(rngs[i])) live |= 1u << i, live4[i] = -1;
-    st->Put(i, *lanes[i], rngs[i]);
+    const bool started = lanes[i]->Start(rngs[i]);
+    st->Put(i, *lanes[i], rngs[i], caps);
+    if (started) live |= 1u << i; else caps.End(i);
   }
+  // A restarted lane's caps (its new photon: no step, no scattering yet).
+  Caps fresh_caps = caps;
+  fresh_caps.Set(0, 0, 0);
+  const int64_t fresh_limit = fresh_caps.limit[0];
   while (live) {
     if (vector_steps) {
       const D4 px = st->px, py = st->py, pz = st->pz, dx = st->dx, dy = st->dy, dz = st->dz;
       const D4 w = st->w, ab = st->absorbed;
-      const I4 n_scatter = st->n_scatter, steps = st->steps;
+      const I4 n_scatter = st->n_scatter;
+      const I4 capped = ~(caps.limit > n_scatter);  // the lanes that end or take no vector step
       const Rng4 r0{st->s0, st->s1, st->s2, st->s3};
       Rng4 r = r0;
       // Free path (SampleExponential's fast path) and the slab's walls (SlabGeometry).
@@ -252,7 +283,7 @@ template <class Lane>
       t = Select(t < zero, zero, t);
       t = Select(dz != zero, t, inf);
       const I4 collides = inside | (s < t);
-      I4 ok = fast & collides & live4 & (steps < step_cap) & (n_scatter < max_scatterings);
+      I4 ok = fast & collides & ~capped;
       // The collision (SingleBandPath::Collide).
       D4 w_new = w, ab_new = ab;
       if (analog) {
@@ -297,7 +328,7 @@ template <class Lane>
       const D4 ndx = sx * c + tx * ss + dx * mu, ndy = sy * c + ty * ss + dy * mu,
                ndz = sz * c + tz * ss + dz * mu;
       // The lanes at a wall: the free path (the fast ziggurat path) ends beyond it.
-      const I4 wall = fast & ~collides & (t < inf) & live4 & (steps < step_cap);
+      const I4 wall = fast & ~collides & (t < inf) & ~capped;
       const unsigned bits = Bits(ok, wall);
       unsigned at_wall = bits >> 4;
       unsigned scalar = live & ~(bits & 15u) & ~at_wall;
@@ -310,10 +341,15 @@ template <class Lane>
         if (fresh) {
           for (unsigned m = at_wall; m; m &= m - 1) {
             const int i = __builtin_ctz(m);
-            const bool top = dz[i] > 0;
+            // (The lane's pre-step values read from *st: indexing the registers would store
+            // them.)
+            const bool top = st->dz[i] > 0;
             if ((top ? matched_top : matched_bottom) &&
-                lanes[i]->RestartAtMatchedWall(top, w[i], static_cast<int>(n_scatter[i]), ab[i])) {
+                lanes[i]->RestartAtMatchedWall(top, st->w[i], static_cast<int>(st->n_scatter[i]),
+                                               st->absorbed[i])) {
               restarted |= 1u << i;
+              caps.limit[i] = fresh_limit;
+              caps.offset[i] = 0;
             }
           }
           at_wall &= ~restarted;
@@ -327,7 +363,7 @@ template <class Lane>
                   Select(q, zero, qz),          Select(q, fresh_dx, ndx),
                   Select(q, fresh_dy, ndy),     Select(q, fresh_dz, ndz),
                   Select(q, fresh_w, w_new),    Select(q, zero, ab_new),
-                  Select(q, zero_i, n_scatter + 1), Select(q, zero_i, steps + 1),
+                  Select(q, zero_i, n_scatter + 1),
                   Select(q, r1.s0, r.s0),       Select(q, r1.s1, r.s1),
                   Select(q, r1.s2, r.s2),       Select(q, r1.s3, r.s3)};
       // Other walls: exit (matched index, refraction) or reflection, per lane by the walk's
@@ -336,16 +372,18 @@ template <class Lane>
         const int i = __builtin_ctz(at_wall);
         at_wall &= at_wall - 1;
         Lane& lane = *lanes[i];
-        Rng rng = st->Get(i, lane);
+        Rng rng = st->Get(i, lane, caps);
         rng.NextU64();  // the step's free-path draw (one: the fast path)
         const BoundaryHit hit = geom.Exit(lane.ph.p, lane.ph.d);
+        bool more = true;
         if (CrossWall(geom, lane.path, lane.ph.p, lane.ph.d, hit, rng)) {
           ++lane.steps;
         } else {
           lane.Finish();
-          if (!lane.Start(rng)) live &= ~(1u << i), live4[i] = 0, rngs[i] = rng;
+          more = lane.Start(rng);
         }
-        nx->Put(i, lane, rng);
+        nx->Put(i, lane, rng, caps);
+        if (!more) live &= ~(1u << i), caps.End(i), rngs[i] = rng;
       }
       // The other steps: WalkStep per lane (StepLane: also the end of a history and the
       // refill).
@@ -353,18 +391,20 @@ template <class Lane>
         const int i = __builtin_ctz(scalar);
         scalar &= scalar - 1;
         Lane& lane = *lanes[i];
-        Rng rng = st->Get(i, lane);
-        if (!StepLane(geom, lane, rng, max_steps)) live &= ~(1u << i), live4[i] = 0, rngs[i] = rng;
-        nx->Put(i, lane, rng);
+        Rng rng = st->Get(i, lane, caps);
+        const bool more = StepLane(geom, lane, rng, max_steps);
+        nx->Put(i, lane, rng, caps);
+        if (!more) live &= ~(1u << i), caps.End(i), rngs[i] = rng;
       }
       std::swap(st, nx);
     } else {
       for (int i = 0; i < 4; ++i) {  // no vector steps: WalkStep per lane
         if (!(live >> i & 1)) continue;
         Lane& lane = *lanes[i];
-        Rng rng = st->Get(i, lane);
-        if (!StepLane(geom, lane, rng, max_steps)) live &= ~(1u << i), live4[i] = 0, rngs[i] = rng;
-        st->Put(i, lane, rng);
+        Rng rng = st->Get(i, lane, caps);
+        const bool more = StepLane(geom, lane, rng, max_steps);
+        st->Put(i, lane, rng, caps);
+        if (!more) live &= ~(1u << i), caps.End(i), rngs[i] = rng;
       }
     }
   }

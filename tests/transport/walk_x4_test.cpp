@@ -2,6 +2,7 @@
 // portable builds give the same bits.
 #include <cmath>
 #include <cstring>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -143,6 +144,8 @@ struct Case {
 // reflection), matched walls (the benchmark's case), semi-infinite, and a clear slab (no free
 // path drawn: every step scalar; the top is matched, or the walls would trap Lambertian photons
 // by total internal reflection until the step cap).
+constexpr int kNoCap = std::numeric_limits<int>::max();
+
 const Case kCases[] = {
     {"mismatched", 1.0, 1.4, 1.0, 1.5, 5.0, 0.5, 0.9},
     {"matched_van_de_hulst", 0.02, 1.0, 1.0, 1.0, 90.0, 10.0, 0.75},
@@ -158,7 +161,10 @@ TEST(WalkX4, StepsEachPhotonExactlyAsWalkDoes) {
     const SlabGeometry slab(c.thickness, c.n, c.n_above, c.n_below);
     const HenyeyGreensteinPhase hg(c.g);
     const TransportMedium medium{c.mus, c.mua, &hg};
-    for (const int64_t max_steps : {int64_t{100'000'000}, int64_t{3}}) {
+    // The caps: none, both, the scattering cap alone, the step cap alone (the 4-lane walk
+    // folds the two into one bound per lane, walk_x4.h's Caps).
+    for (const auto& [max_steps, max_scatterings] :
+         {std::pair<int64_t, int>{100'000'000, kNoCap}, {3, 2}, {100'000'000, 2}, {4, kNoCap}}) {
       for (const TransportMode mode : {TransportMode::kWeighted, TransportMode::kAnalog}) {
         for (const bool lambertian : {false, true}) {
           for (const NamedDriver& driver : {NamedDriver{"scalar pairs", Pairs},
@@ -168,7 +174,7 @@ TEST(WalkX4, StepsEachPhotonExactlyAsWalkDoes) {
             TransportOptions opt;
             opt.mode = mode;
             opt.max_steps = max_steps;
-            if (max_steps == 3) opt.max_scatterings = 2;  // the scattering cap too
+            opt.max_scatterings = max_scatterings;
             const TestTracer tracer(slab, medium, InlineHgPhase{c.g}, opt);
             RecordingLane l0(tracer, counts[0], lambertian), l1(tracer, counts[1], lambertian),
                 l2(tracer, counts[2], lambertian), l3(tracer, counts[3], lambertian);
@@ -177,8 +183,9 @@ TEST(WalkX4, StepsEachPhotonExactlyAsWalkDoes) {
             driver.run(slab, lanes, rngs, tracer.max_steps());
             const std::string what = std::string(c.name) + " " + TransportModeName(mode) +
                                      (lambertian ? " lambertian" : " collimated") +
-                                     " max_steps " + std::to_string(max_steps) + " " +
-                                     driver.name;
+                                     " max_steps " + std::to_string(max_steps) +
+                                     " max_scatterings " + std::to_string(max_scatterings) +
+                                     " " + driver.name;
             int top = 0, bottom = 0, reflected = 0, capped = 0;
             for (int i = 0; i < 4; ++i) {
               Rng plain_rng(9, 0, i);
@@ -195,7 +202,7 @@ TEST(WalkX4, StepsEachPhotonExactlyAsWalkDoes) {
             // Not trivial: without the caps, exits at the top, at the bottom when there is one,
             // internal reflections on mismatched walls; with them (but a clear slab needs at
             // most three steps), capped photons.
-            if (max_steps > 3) {
+            if (max_steps > 4 && max_scatterings == kNoCap) {
               EXPECT_GT(top, 0) << what;
               if (std::isfinite(c.thickness)) {
                 EXPECT_GT(bottom, 0) << what;
@@ -251,6 +258,10 @@ bool SameTally(const SlabTally& a, const SlabTally& b) {
          a.counters.max_order == b.counters.max_order &&
          a.counters.internal_reflections == b.counters.internal_reflections &&
          a.counters.boundary_hits == b.counters.boundary_hits &&
+         a.counters.step_cap_hits == b.counters.step_cap_hits &&
+         a.counters.scatter_cap_stops == b.counters.scatter_cap_stops &&
+         a.counters.roulette_kills == b.counters.roulette_kills &&
+         a.counters.roulette_survivals == b.counters.roulette_survivals &&
          a.counters.order_histogram == b.counters.order_histogram;
 }
 
@@ -269,13 +280,26 @@ TEST(WalkX4, Avx2AndPortableBatchesGiveTheSameBits) {
         s.incidence = inc;
         s.theta = 0.3;
         s.transport.mode = mode;
-        SlabTally a, b;
-        Rng ra(11, 0, 4), rb(11, 0, 4);
-        slab_internal::RunSlabBatchIsa(s, 2001, ra, &a, slab_internal::Isa::kAvx2);
-        slab_internal::RunSlabBatchIsa(s, 2001, rb, &b, slab_internal::Isa::kPortable);
-        EXPECT_TRUE(SameTally(a, b)) << c.name << " " << TransportModeName(mode);
-        EXPECT_EQ(a.counters.photons, 2001u);
-        EXPECT_EQ(ra.NextU64(), rb.NextU64());
+        // No caps, the scattering cap, the step cap (the restarted lanes' caps included).
+        for (const auto& [max_steps, max_scatterings] :
+             {std::pair<int64_t, int>{100'000'000, kNoCap}, {100'000'000, 3}, {4, kNoCap}}) {
+          s.transport.max_steps = max_steps;
+          s.transport.max_scatterings = max_scatterings;
+          SlabTally a, b;
+          Rng ra(11, 0, 4), rb(11, 0, 4);
+          slab_internal::RunSlabBatchIsa(s, 2001, ra, &a, slab_internal::Isa::kAvx2);
+          slab_internal::RunSlabBatchIsa(s, 2001, rb, &b, slab_internal::Isa::kPortable);
+          EXPECT_TRUE(SameTally(a, b)) << c.name << " " << TransportModeName(mode) << " max_steps "
+                                       << max_steps << " max_scatterings " << max_scatterings;
+          EXPECT_EQ(a.counters.photons, 2001u);
+          EXPECT_EQ(ra.NextU64(), rb.NextU64());
+          if (max_scatterings < kNoCap && c.mus > 0) {
+            EXPECT_GT(a.counters.scatter_cap_stops, 0u) << c.name;
+          }
+          if (max_steps < 100'000'000 && c.mus > 0) {
+            EXPECT_GT(a.counters.step_cap_hits, 0u) << c.name;
+          }
+        }
       }
     }
   }
