@@ -24,7 +24,7 @@ struct SlabSink : NullSink {
   SlabTally* tally = nullptr;
   double r_specular = 0;  // this photon's specular part
   double absorbed = 0, roulette = 0;
-  void OnExit(const Photon& ph, const Vec3&, const BoundaryHit& hit) {
+  [[gnu::always_inline]] void OnExit(const Photon& ph, const Vec3&, const BoundaryHit& hit) {
     if (hit.surface == SlabGeometry::kTop) {
       tally->r_diffuse.Add(ph.w);
       tally->r_cross += r_specular * ph.w;
@@ -34,9 +34,9 @@ struct SlabSink : NullSink {
       tally->t_diffuse.Add(ph.w);
     }
   }
-  void OnAbsorb(const Photon&, double w) { absorbed += w; }
-  void OnRoulette(const Photon&, double delta) { roulette += delta; }
-  void OnDiscard(const Photon& ph, Fate) { tally->discarded.Add(ph.w); }
+  [[gnu::always_inline]] void OnAbsorb(const Photon&, double w) { absorbed += w; }
+  [[gnu::always_inline]] void OnRoulette(const Photon&, double delta) { roulette += delta; }
+  [[gnu::always_inline]] void OnDiscard(const Photon& ph, Fate) { tally->discarded.Add(ph.w); }
 };
 
 bool FiniteNonNegative(double v) { return std::isfinite(v) && v >= 0; }

@@ -133,8 +133,10 @@ class SingleBandPath {
         roulette_threshold_(opt.roulette_threshold), roulette_boost_(opt.roulette_boost),
         max_scatterings_(opt.max_scatterings), analog_(analog) {}
 
-  // Starts a new history of *ph (its state already set).
-  void Begin() {
+  // Starts a new history of *ph (its state already set). (This and the other small members are
+  // always inlined: the 4-lane slab walk's four kernels make its function big enough for GCC to
+  // leave them as calls otherwise.)
+  [[gnu::always_inline]] void Begin() {
     fate = Fate::kExited;
     n_scatter0_ = ph_->n_scatter;
   }
@@ -187,16 +189,17 @@ class SingleBandPath {
     ++ph_->n_scatter;
     return true;
   }
-  void OnWall(double) { ++c_->boundary_hits; }
-  void Exit(const Vec3&, const Vec3&, const BoundaryHit& hit, const Vec3& wo) {
+  [[gnu::always_inline]] void OnWall(double) { ++c_->boundary_hits; }
+  [[gnu::always_inline]] void Exit(const Vec3&, const Vec3&, const BoundaryHit& hit,
+                                   const Vec3& wo) {
     sink_.OnExit(*ph_, wo, hit);
     fate = Fate::kExited;
   }
-  bool OnReflect(Rng&) {
+  [[gnu::always_inline]] bool OnReflect(Rng&) {
     ++c_->internal_reflections;
     return true;
   }
-  void End(Fate why) {
+  [[gnu::always_inline]] void End(Fate why) {
     if (why == Fate::kStepCap) ++c_->step_cap_hits;
     if (why == Fate::kLost) ++c_->lost;
     sink_.OnDiscard(*ph_, why);
@@ -205,7 +208,7 @@ class SingleBandPath {
 
   // The history ended: adds its scatterings (each one an event; the collisions that ended a
   // history were counted where they happened) and final order to the counters.
-  void Flush() const {
+  [[gnu::always_inline]] void Flush() const {
     const auto scatterings = static_cast<uint64_t>(ph_->n_scatter - n_scatter0_);
     c_->scatterings += scatterings;
     c_->events += scatterings;

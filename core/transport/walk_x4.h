@@ -153,12 +153,12 @@ struct Caps {
   int64_t max_scatterings, max_steps;
 
   // Lane i at n scatterings after `steps` steps.
-  void Set(int i, int64_t n, int64_t steps) {
+  [[gnu::always_inline]] void Set(int i, int64_t n, int64_t steps) {
     offset[i] = steps - n;
     const int64_t left = max_steps - steps;  // steps before the cap (n < 2^31: no overflow)
     limit[i] = left >= max_scatterings ? max_scatterings : std::min(max_scatterings, n + left);
   }
-  void End(int i) { limit[i] = INT64_MIN; }
+  [[gnu::always_inline]] void End(int i) { limit[i] = INT64_MIN; }
 };
 
 // The four lanes' walk state, lane i in element i of every vector (their step counts are
@@ -168,8 +168,10 @@ struct State {
   I4 n_scatter;
   U4 s0, s1, s2, s3;  // the generators' words
 
+  // (Always inlined, as everything the walk calls per step: its four kernels make the function
+  // big enough for GCC to leave calls otherwise.)
   template <class Lane>
-  void Put(int i, Lane& lane, const Rng& rng, Caps& caps) {
+  [[gnu::always_inline]] void Put(int i, Lane& lane, const Rng& rng, Caps& caps) {
     const Photon& ph = lane.ph;
     px[i] = ph.p.x, py[i] = ph.p.y, pz[i] = ph.p.z;
     dx[i] = ph.d.x, dy[i] = ph.d.y, dz[i] = ph.d.z;
@@ -181,7 +183,7 @@ struct State {
     std::memcpy(words, &rng, sizeof(words));
     s0[i] = words[0], s1[i] = words[1], s2[i] = words[2], s3[i] = words[3];
   }
-  Rng GetRng(int i) const {
+  [[gnu::always_inline]] Rng GetRng(int i) const {
     struct Words {
       uint64_t w[4];
     };
@@ -189,7 +191,7 @@ struct State {
   }
   // Lane i's state back into the lane; returns its generator.
   template <class Lane>
-  Rng Get(int i, Lane& lane, const Caps& caps) const {
+  [[gnu::always_inline]] Rng Get(int i, Lane& lane, const Caps& caps) const {
     Photon& ph = lane.ph;
     ph.p = {px[i], py[i], pz[i]};
     ph.d = {dx[i], dy[i], dz[i]};
@@ -217,15 +219,18 @@ concept MatchedWallRestart = requires(Lane& l, bool top, double w, int n, double
   { l.restart_photon() } -> std::same_as<const Photon*>;
 };
 
-// Runs every photon of the four lanes (lanes[0..3], generators rngs[0..3], updated at the end).
-// All lanes share one slab, medium and options (their paths are built by one Tracer).
-template <class Lane>
-[[gnu::always_inline]] inline void WalkX4(const SlabGeometry& geom, Lane* const* lanes, Rng* rngs,
-                                          int64_t max_steps) {
-  using namespace x4_internal;
+namespace x4_internal {
+
+// The common steps of WalkX4 (below) in vector code, every other step per lane in scalar code,
+// until every lane has run out of photons. kAnalog: the path's mode; kRestart: the lanes end and
+// restart photons at matched walls in the vectors (MatchedWallRestart with a restart photon).
+// The two are loop invariants made template parameters: no branch on them in the loop, and
+// without restarts no selects of a restarted lane's state.
+template <bool kAnalog, bool kRestart, class Lane>
+[[gnu::always_inline]] inline void VectorSteps(const SlabGeometry& geom, Lane* const* lanes,
+                                               Rng* rngs, int64_t max_steps, State* st, State* nx,
+                                               Caps& caps, unsigned live) {
   const auto& path = lanes[0]->path;
-  const bool vector_steps = path.sigma_t() > 0;  // a clear medium draws no free path: all scalar
-  const bool analog = path.analog();
   const ziggurat_internal::Tables& zt = path.exp_tables();
   const direction_internal::AzimuthTable& az = path.azimuth();
   const InlineHgPhase hg = path.phase();
@@ -234,127 +239,109 @@ template <class Lane>
   const D4 inv_sigma_t = Splat(path.inv_sigma_t()), albedo = Splat(path.albedo());
   const D4 one_minus_albedo = Splat(1.0 - path.albedo());
   const D4 threshold = Splat(path.roulette_threshold());
-  Caps caps;
-  caps.max_scatterings = path.max_scatterings();
-  caps.max_steps = max_steps;
 
-  // Matched-index walls whose photons the lanes end and restart in place (see above).
+  // Matched-index walls whose photons the lanes end and restart in place (see WalkX4).
   const Photon* fresh = nullptr;
-  if constexpr (MatchedWallRestart<Lane>) fresh = lanes[0]->restart_photon();
+  if constexpr (kRestart) fresh = lanes[0]->restart_photon();
   const bool matched_top = geom.n_above() == geom.n_inside();
   const bool matched_bottom = geom.n_below() == geom.n_inside();
-
   const D4 fresh_dx = Splat(fresh ? fresh->d.x : 0.0), fresh_dy = Splat(fresh ? fresh->d.y : 0.0);
   const D4 fresh_dz = Splat(fresh ? fresh->d.z : 0.0), fresh_w = Splat(fresh ? fresh->w : 0.0);
-
-  // The state before the step (*st) and after it (*nx), swapped after every step.
-  State states[2];
-  State* st = &states[0];
-  State* nx = &states[1];
-  unsigned live = 0;
-  for (int i = 0; i < 4; ++i) {  // (a lane's generator goes back to rngs[i] when it ends)
-    const bool started = lanes[i]->Start(rngs[i]);
-    st->Put(i, *lanes[i], rngs[i], caps);
-    if (started) live |= 1u << i; else caps.End(i);
-  }
   // A restarted lane's caps (its new photon: no step, no scattering yet).
   Caps fresh_caps = caps;
   fresh_caps.Set(0, 0, 0);
   const int64_t fresh_limit = fresh_caps.limit[0];
+
   while (live) {
-    if (vector_steps) {
-      const D4 px = st->px, py = st->py, pz = st->pz, dx = st->dx, dy = st->dy, dz = st->dz;
-      const D4 w = st->w, ab = st->absorbed;
-      const I4 n_scatter = st->n_scatter;
-      const I4 capped = ~(caps.limit > n_scatter);  // the lanes that end or take no vector step
-      const Rng4 r0{st->s0, st->s1, st->s2, st->s3};
-      Rng4 r = r0;
-      // Free path (SampleExponential's fast path) and the slab's walls (SlabGeometry).
-      const U4 b1 = Next(r);
-      const Rng4 r1 = r;  // the generators after the free path's draw (a wall lane's)
-      const U4 layer = b1 & 0xffull;
-      const D4 u = Below53ToDouble(b1 >> 11) * Splat(0x1.0p-53);
-      const I4 fast = u < Gather(zt.ratio, layer);
-      const D4 s = u * Gather(zt.x, layer) * inv_sigma_t;
-      const D4 qx = px + dx * s, qy = py + dy * s, qz = pz + dz * s;
-      const I4 inside = (s < inf) & (qz <= zero) & (qz >= bottom);
-      const D4 plane = Select(dz > zero, zero, bottom);
-      D4 t = (plane - pz) / dz;
-      t = Select(t < zero, zero, t);
-      t = Select(dz != zero, t, inf);
-      const I4 collides = inside | (s < t);
-      I4 ok = fast & collides & ~capped;
-      // The collision (SingleBandPath::Collide).
-      D4 w_new = w, ab_new = ab;
-      if (analog) {
-        const U4 b2 = Next(r);
-        const D4 u2 = Below53ToDouble(b2 >> 11) * Splat(0x1.0p-53);
-        ok &= ~(u2 >= albedo);
-      } else {
-        const D4 absorbed = w * one_minus_albedo;
-        ab_new = Select(absorbed > zero, ab + absorbed, ab);
-        w_new = w - absorbed;
-        ok &= ~(w_new < threshold);
-      }
-      // The scattering: InlineHgPhase, AzimuthFromBits, RotateDirection.
-      const U4 b3 = Next(r);
-      const D4 uh = Below52ToDouble(b3 >> 32) * Splat(0x1.0p-32);
-      const D4 ht = Splat(hg.a) + Splat(hg.b) * uh;
-      const D4 num = Splat(hg.c) * uh * (Splat(hg.a) + Splat(hg.g) * uh) - Splat(hg.a2);
-      const D4 v = num / (ht * ht);
-      const D4 lo = Select(v < Splat(-1.0), Splat(-1.0), v);
-      const D4 mu = Select(lo > one, one, lo);
-      const U4 k = b3 & 0xffffffffull;
-      constexpr int kShift = 32 - direction_internal::kAzimuthSectorBits;
-      const D4 rr = Below52ToDouble(k & ((1ull << kShift) - 1)) -
-                    Splat(static_cast<double>(1u << (kShift - 1)) - 0.5);
-      const D4 th = rr * Splat(kTwoPi * 0x1.0p-32);
-      const D4 t2 = th * th;
-      const D4 sn =
-          th + th * t2 * (Splat(-1.0 / 6) + t2 * (Splat(1.0 / 120) + t2 * Splat(-1.0 / 5040)));
-      const D4 cs = one + t2 * (Splat(-0.5) + t2 * (Splat(1.0 / 24) + t2 * Splat(-1.0 / 720)));
-      const U4 j = k >> kShift;
-      const D4 c0 = Gather(az.c, j), s0 = Gather(az.s, j);
-      const D4 cos_phi = c0 * cs - s0 * sn, sin_phi = s0 * cs + c0 * sn;
-      const D4 st2 = one - mu * mu;
-      const D4 sin_theta = Sqrt(Select(st2 > zero, st2, zero));
-      const D4 sign = std::bit_cast<D4>((std::bit_cast<U4>(dz) & (1ull << 63)) |
-                                        std::bit_cast<uint64_t>(1.0));
-      const D4 a = Splat(-1.0) / (sign + dz);
-      const D4 b = dx * dy * a;
-      const D4 sx = one + sign * dx * dx * a, sy = sign * b, sz = -sign * dx;
-      const D4 tx = b, ty = sign + dy * dy * a, tz = -dy;
-      const D4 c = sin_theta * cos_phi, ss = sin_theta * sin_phi;
-      const D4 ndx = sx * c + tx * ss + dx * mu, ndy = sy * c + ty * ss + dy * mu,
-               ndz = sz * c + tz * ss + dz * mu;
-      // The lanes at a wall: the free path (the fast ziggurat path) ends beyond it.
-      const I4 wall = fast & ~collides & (t < inf) & ~capped;
-      const unsigned bits = Bits(ok, wall);
-      unsigned at_wall = bits >> 4;
-      unsigned scalar = live & ~(bits & 15u) & ~at_wall;
-      // At a matched wall, when the lane's next photon starts without a draw: the photon
-      // leaves unchanged (CrossWall's first case; the slab's tally needs neither the exit point
-      // nor the direction), the lane tallies it and restarts, and the new photon's state goes
-      // into the vectors, its generator advanced by the free path's one draw.
+    const D4 px = st->px, py = st->py, pz = st->pz, dx = st->dx, dy = st->dy, dz = st->dz;
+    const D4 w = st->w, ab = st->absorbed;
+    const I4 n_scatter = st->n_scatter;
+    const I4 capped = ~(caps.limit > n_scatter);  // the lanes that end or take no vector step
+    const Rng4 r0{st->s0, st->s1, st->s2, st->s3};
+    Rng4 r = r0;
+    // Free path (SampleExponential's fast path) and the slab's walls (SlabGeometry).
+    const U4 b1 = Next(r);
+    const Rng4 r1 = r;  // the generators after the free path's draw (a wall lane's)
+    const U4 layer = b1 & 0xffull;
+    const D4 u = Below53ToDouble(b1 >> 11) * Splat(0x1.0p-53);
+    const I4 fast = u < Gather(zt.ratio, layer);
+    const D4 s = u * Gather(zt.x, layer) * inv_sigma_t;
+    const D4 qx = px + dx * s, qy = py + dy * s, qz = pz + dz * s;
+    const I4 inside = (s < inf) & (qz <= zero) & (qz >= bottom);
+    const D4 plane = Select(dz > zero, zero, bottom);
+    D4 t = (plane - pz) / dz;
+    t = Select(t < zero, zero, t);
+    t = Select(dz != zero, t, inf);
+    const I4 collides = inside | (s < t);
+    I4 ok = fast & collides & ~capped;
+    // The collision (SingleBandPath::Collide).
+    D4 w_new = w, ab_new = ab;
+    if constexpr (kAnalog) {
+      const U4 b2 = Next(r);
+      const D4 u2 = Below53ToDouble(b2 >> 11) * Splat(0x1.0p-53);
+      ok &= ~(u2 >= albedo);
+    } else {
+      const D4 absorbed = w * one_minus_albedo;
+      ab_new = Select(absorbed > zero, ab + absorbed, ab);
+      w_new = w - absorbed;
+      ok &= ~(w_new < threshold);
+    }
+    // The scattering: InlineHgPhase, AzimuthFromBits, RotateDirection.
+    const U4 b3 = Next(r);
+    const D4 uh = Below52ToDouble(b3 >> 32) * Splat(0x1.0p-32);
+    const D4 ht = Splat(hg.a) + Splat(hg.b) * uh;
+    const D4 num = Splat(hg.c) * uh * (Splat(hg.a) + Splat(hg.g) * uh) - Splat(hg.a2);
+    const D4 v = num / (ht * ht);
+    const D4 lo = Select(v < Splat(-1.0), Splat(-1.0), v);
+    const D4 mu = Select(lo > one, one, lo);
+    const U4 k = b3 & 0xffffffffull;
+    constexpr int kShift = 32 - direction_internal::kAzimuthSectorBits;
+    const D4 rr = Below52ToDouble(k & ((1ull << kShift) - 1)) -
+                  Splat(static_cast<double>(1u << (kShift - 1)) - 0.5);
+    const D4 th = rr * Splat(kTwoPi * 0x1.0p-32);
+    const D4 t2 = th * th;
+    const D4 sn =
+        th + th * t2 * (Splat(-1.0 / 6) + t2 * (Splat(1.0 / 120) + t2 * Splat(-1.0 / 5040)));
+    const D4 cs = one + t2 * (Splat(-0.5) + t2 * (Splat(1.0 / 24) + t2 * Splat(-1.0 / 720)));
+    const U4 j = k >> kShift;
+    const D4 c0 = Gather(az.c, j), s0 = Gather(az.s, j);
+    const D4 cos_phi = c0 * cs - s0 * sn, sin_phi = s0 * cs + c0 * sn;
+    const D4 st2 = one - mu * mu;
+    const D4 sin_theta = Sqrt(Select(st2 > zero, st2, zero));
+    const D4 sign = std::bit_cast<D4>((std::bit_cast<U4>(dz) & (1ull << 63)) |
+                                      std::bit_cast<uint64_t>(1.0));
+    const D4 a = Splat(-1.0) / (sign + dz);
+    const D4 b = dx * dy * a;
+    const D4 sx = one + sign * dx * dx * a, sy = sign * b, sz = -sign * dx;
+    const D4 tx = b, ty = sign + dy * dy * a, tz = -dy;
+    const D4 c = sin_theta * cos_phi, ss = sin_theta * sin_phi;
+    const D4 ndx = sx * c + tx * ss + dx * mu, ndy = sy * c + ty * ss + dy * mu,
+             ndz = sz * c + tz * ss + dz * mu;
+    // The lanes at a wall: the free path (the fast ziggurat path) ends beyond it.
+    const I4 wall = fast & ~collides & (t < inf) & ~capped;
+    const unsigned bits = Bits(ok, wall);
+    unsigned at_wall = bits >> 4;
+    unsigned scalar = live & ~(bits & 15u) & ~at_wall;
+    // At a matched wall, when the lane's next photon starts without a draw: the photon
+    // leaves unchanged (CrossWall's first case; the slab's tally needs neither the exit point
+    // nor the direction), the lane tallies it and restarts, and the new photon's state goes
+    // into the vectors, its generator advanced by the free path's one draw.
+    if constexpr (kRestart) {
       unsigned restarted = 0;
-      if constexpr (MatchedWallRestart<Lane>) {
-        if (fresh) {
-          for (unsigned m = at_wall; m; m &= m - 1) {
-            const int i = __builtin_ctz(m);
-            // (The lane's pre-step values read from *st: indexing the registers would store
-            // them.)
-            const bool top = st->dz[i] > 0;
-            if ((top ? matched_top : matched_bottom) &&
-                lanes[i]->RestartAtMatchedWall(top, st->w[i], static_cast<int>(st->n_scatter[i]),
-                                               st->absorbed[i])) {
-              restarted |= 1u << i;
-              caps.limit[i] = fresh_limit;
-              caps.offset[i] = 0;
-            }
-          }
-          at_wall &= ~restarted;
+      for (unsigned m = at_wall; m; m &= m - 1) {
+        const int i = __builtin_ctz(m);
+        // (The lane's pre-step values read from *st: indexing the registers would store
+        // them.)
+        const bool top = st->dz[i] > 0;
+        if ((top ? matched_top : matched_bottom) &&
+            lanes[i]->RestartAtMatchedWall(top, st->w[i], static_cast<int>(st->n_scatter[i]),
+                                           st->absorbed[i])) {
+          restarted |= 1u << i;
+          caps.limit[i] = fresh_limit;
+          caps.offset[i] = 0;
         }
       }
+      at_wall &= ~restarted;
       // Every lane's new state (a restarted lane's new photon); the lanes whose step was not
       // the common one are put back from *st and stepped in scalar code below.
       const I4 q = -((SplatI(restarted) >> I4{0, 1, 2, 3}) & 1);
@@ -366,39 +353,68 @@ template <class Lane>
                   Select(q, zero_i, n_scatter + 1),
                   Select(q, r1.s0, r.s0),       Select(q, r1.s1, r.s1),
                   Select(q, r1.s2, r.s2),       Select(q, r1.s3, r.s3)};
-      // Other walls: exit (matched index, refraction) or reflection, per lane by the walk's
-      // CrossWall (walk.h); an ended photon is tallied and the lane's next one starts.
-      while (at_wall) {
-        const int i = __builtin_ctz(at_wall);
-        at_wall &= at_wall - 1;
-        Lane& lane = *lanes[i];
-        Rng rng = st->Get(i, lane, caps);
-        rng.NextU64();  // the step's free-path draw (one: the fast path)
-        const BoundaryHit hit = geom.Exit(lane.ph.p, lane.ph.d);
-        bool more = true;
-        if (CrossWall(geom, lane.path, lane.ph.p, lane.ph.d, hit, rng)) {
-          ++lane.steps;
-        } else {
-          lane.Finish();
-          more = lane.Start(rng);
-        }
-        nx->Put(i, lane, rng, caps);
-        if (!more) live &= ~(1u << i), caps.End(i), rngs[i] = rng;
-      }
-      // The other steps: WalkStep per lane (StepLane: also the end of a history and the
-      // refill).
-      while (scalar) {
-        const int i = __builtin_ctz(scalar);
-        scalar &= scalar - 1;
-        Lane& lane = *lanes[i];
-        Rng rng = st->Get(i, lane, caps);
-        const bool more = StepLane(geom, lane, rng, max_steps);
-        nx->Put(i, lane, rng, caps);
-        if (!more) live &= ~(1u << i), caps.End(i), rngs[i] = rng;
-      }
-      std::swap(st, nx);
     } else {
-      for (int i = 0; i < 4; ++i) {  // no vector steps: WalkStep per lane
+      *nx = State{qx, qy, qz, ndx, ndy, ndz, w_new, ab_new, n_scatter + 1, r.s0, r.s1, r.s2, r.s3};
+    }
+    // Other walls: exit (matched index, refraction) or reflection, per lane by the walk's
+    // CrossWall (walk.h); an ended photon is tallied and the lane's next one starts.
+    while (at_wall) {
+      const int i = __builtin_ctz(at_wall);
+      at_wall &= at_wall - 1;
+      Lane& lane = *lanes[i];
+      Rng rng = st->Get(i, lane, caps);
+      rng.NextU64();  // the step's free-path draw (one: the fast path)
+      const BoundaryHit hit = geom.Exit(lane.ph.p, lane.ph.d);
+      bool more = true;
+      if (CrossWall(geom, lane.path, lane.ph.p, lane.ph.d, hit, rng)) {
+        ++lane.steps;
+      } else {
+        lane.Finish();
+        more = lane.Start(rng);
+      }
+      nx->Put(i, lane, rng, caps);
+      if (!more) live &= ~(1u << i), caps.End(i), rngs[i] = rng;
+    }
+    // The other steps: WalkStep per lane (StepLane: also the end of a history and the
+    // refill).
+    while (scalar) {
+      const int i = __builtin_ctz(scalar);
+      scalar &= scalar - 1;
+      Lane& lane = *lanes[i];
+      Rng rng = st->Get(i, lane, caps);
+      const bool more = StepLane(geom, lane, rng, max_steps);
+      nx->Put(i, lane, rng, caps);
+      if (!more) live &= ~(1u << i), caps.End(i), rngs[i] = rng;
+    }
+    std::swap(st, nx);
+  }
+}
+
+}  // namespace x4_internal
+
+// Runs every photon of the four lanes (lanes[0..3], generators rngs[0..3], updated at the end).
+// All lanes share one slab, medium and options (their paths are built by one Tracer).
+template <class Lane>
+[[gnu::always_inline]] inline void WalkX4(const SlabGeometry& geom, Lane* const* lanes, Rng* rngs,
+                                          int64_t max_steps) {
+  using namespace x4_internal;
+  const auto& path = lanes[0]->path;
+  Caps caps;
+  caps.max_scatterings = path.max_scatterings();
+  caps.max_steps = max_steps;
+  // The state before the step (*st) and after it (*nx), swapped after every step.
+  State states[2];
+  State* st = &states[0];
+  State* nx = &states[1];
+  unsigned live = 0;
+  for (int i = 0; i < 4; ++i) {  // (a lane's generator goes back to rngs[i] when it ends)
+    const bool started = lanes[i]->Start(rngs[i]);
+    st->Put(i, *lanes[i], rngs[i], caps);
+    if (started) live |= 1u << i; else caps.End(i);
+  }
+  if (!(path.sigma_t() > 0)) {  // a clear medium draws no free path: WalkStep per lane
+    while (live) {
+      for (int i = 0; i < 4; ++i) {
         if (!(live >> i & 1)) continue;
         Lane& lane = *lanes[i];
         Rng rng = st->Get(i, lane, caps);
@@ -407,6 +423,23 @@ template <class Lane>
         if (!more) live &= ~(1u << i), caps.End(i), rngs[i] = rng;
       }
     }
+    return;
+  }
+  if constexpr (MatchedWallRestart<Lane>) {
+    if (lanes[0]->restart_photon() != nullptr &&
+        (geom.n_above() == geom.n_inside() || geom.n_below() == geom.n_inside())) {
+      if (path.analog()) {
+        VectorSteps<true, true>(geom, lanes, rngs, max_steps, st, nx, caps, live);
+      } else {
+        VectorSteps<false, true>(geom, lanes, rngs, max_steps, st, nx, caps, live);
+      }
+      return;
+    }
+  }
+  if (path.analog()) {
+    VectorSteps<true, false>(geom, lanes, rngs, max_steps, st, nx, caps, live);
+  } else {
+    VectorSteps<false, false>(geom, lanes, rngs, max_steps, st, nx, caps, live);
   }
 }
 
