@@ -24,15 +24,14 @@ struct SlabSink : NullSink {
   SlabTally* tally = nullptr;
   double r_specular = 0;  // this photon's specular part
   double absorbed = 0, roulette = 0;
+  // The exit's quantity picked without a branch (which one is a coin flip for the branch
+  // predictor); r_cross gets r_specular x 0 = +0 from a bottom exit, which leaves it unchanged
+  // (it is a sum of products of non-negative numbers, never -0).
   [[gnu::always_inline]] void OnExit(const Photon& ph, const Vec3&, const BoundaryHit& hit) {
-    if (hit.surface == SlabGeometry::kTop) {
-      tally->r_diffuse.Add(ph.w);
-      tally->r_cross += r_specular * ph.w;
-    } else if (ph.n_scatter == 0) {
-      tally->t_unscattered.Add(ph.w);
-    } else {
-      tally->t_diffuse.Add(ph.w);
-    }
+    const bool top = hit.surface == SlabGeometry::kTop;
+    Moments* const out[3] = {&tally->t_diffuse, &tally->t_unscattered, &tally->r_diffuse};
+    out[top ? 2 : ph.n_scatter == 0]->Add(ph.w);
+    tally->r_cross += r_specular * (top ? ph.w : 0.0);
   }
   [[gnu::always_inline]] void OnAbsorb(const Photon&, double w) { absorbed += w; }
   [[gnu::always_inline]] void OnRoulette(const Photon&, double delta) { roulette += delta; }

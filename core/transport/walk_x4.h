@@ -243,8 +243,10 @@ template <bool kAnalog, bool kRestart, class Lane>
   // Matched-index walls whose photons the lanes end and restart in place (see WalkX4).
   const Photon* fresh = nullptr;
   if constexpr (kRestart) fresh = lanes[0]->restart_photon();
-  const bool matched_top = geom.n_above() == geom.n_inside();
-  const bool matched_bottom = geom.n_below() == geom.n_inside();
+  // Bit 0: the top wall's index is the slab's, bit 1: the bottom's (read without a branch: which
+  // wall a lane meets is a coin flip for the branch predictor).
+  const unsigned matched = (geom.n_above() == geom.n_inside() ? 1u : 0u) |
+                           (geom.n_below() == geom.n_inside() ? 2u : 0u);
   const D4 fresh_dx = Splat(fresh ? fresh->d.x : 0.0), fresh_dy = Splat(fresh ? fresh->d.y : 0.0);
   const D4 fresh_dz = Splat(fresh ? fresh->d.z : 0.0), fresh_w = Splat(fresh ? fresh->w : 0.0);
   // A restarted lane's caps (its new photon: no step, no scattering yet).
@@ -333,7 +335,7 @@ template <bool kAnalog, bool kRestart, class Lane>
         // (The lane's pre-step values read from *st: indexing the registers would store
         // them.)
         const bool top = st->dz[i] > 0;
-        if ((top ? matched_top : matched_bottom) &&
+        if ((matched >> (top ? 0 : 1) & 1u) &&
             lanes[i]->RestartAtMatchedWall(top, st->w[i], static_cast<int>(st->n_scatter[i]),
                                            st->absorbed[i])) {
           restarted |= 1u << i;
