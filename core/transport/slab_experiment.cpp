@@ -173,12 +173,11 @@ struct SlabLane {
   // weight w, n_scatter scatterings and absorbed sum `absorbed` leaves through the top (or
   // bottom) wall of matched index: CrossWall's OnWall and Exit (the sink reads the weight, the
   // scattering count and the surface), Finish, and Start's Emit when it draws nothing - the same
-  // tally additions in the same order. False (nothing changed) when no photon is left. The new
-  // photon's state (ph, absorbed(), steps) is the walk's to hold (its vectors; it puts them back
-  // before any scalar step), so only what the walk does not hold is set here.
-  [[gnu::always_inline]] bool RestartAtMatchedWall(bool top, double w, int n_scatter,
+  // tally additions in the same order. REQUIRES: photons_left() > 0. The new photon's state
+  // (ph, absorbed(), steps) is the walk's to hold (its vectors; it puts them back before any
+  // scalar step), so only what the walk does not hold is set here.
+  [[gnu::always_inline]] void RestartAtMatchedWall(bool top, double w, int n_scatter,
                                                    double absorbed) {
-    if (left_ == 0) return false;
     ph.w = w;
     ph.n_scatter = n_scatter;
     sink.absorbed = absorbed;
@@ -193,11 +192,11 @@ struct SlabLane {
     sink.r_specular = source_.fresh_reflected;
     sink.roulette = 0;
     path.Begin();
-    return true;
   }
   const Photon* restart_photon() const {
     return source_.draws_nothing ? &source_.fresh : nullptr;
   }
+  uint64_t photons_left() const { return left_; }
 
   Vec3& pos() { return ph.p; }
   Vec3& dir() { return ph.d; }

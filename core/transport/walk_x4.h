@@ -150,6 +150,7 @@ template <class V>
 struct Caps {
   I4 limit;   // a vector step (or a wall in vector code) iff n_scatter < limit; INT64_MIN: ended
   I4 offset;  // steps - n_scatter
+  I4 left;    // photons the lane has left to start (lanes with MatchedWallRestart)
   int64_t max_scatterings, max_steps;
 
   // Lane i at n scatterings after `steps` steps.
@@ -179,6 +180,9 @@ struct State {
     absorbed[i] = lane.absorbed();
     n_scatter[i] = ph.n_scatter;
     caps.Set(i, ph.n_scatter, lane.steps);
+    if constexpr (requires { lane.photons_left(); }) {
+      caps.left[i] = static_cast<int64_t>(lane.photons_left());
+    }
     uint64_t words[4];
     std::memcpy(words, &rng, sizeof(words));
     s0[i] = words[0], s1[i] = words[1], s2[i] = words[2], s3[i] = words[3];
@@ -210,13 +214,14 @@ struct State {
 // the photon that leaves through the top (or bottom) wall of matched index with that weight,
 // scattering count and absorbed sum exactly as CrossWall's exit, Finish and Start would, and
 // starts the next photon, when that photon starts without a draw as *restart_photon() (nullptr:
-// never); it returns false, changing nothing, when it cannot (no photon left). The walk holds
-// the new photon's state (the lane's ph, absorbed() and steps are the walk's to set: it puts
-// them back before any scalar step of the lane).
+// never). The walk calls it only while photons_left() (the photons Start would still start) is
+// positive. The walk holds the new photon's state (the lane's ph, absorbed() and steps are the
+// walk's to set: it puts them back before any scalar step of the lane).
 template <class Lane>
 concept MatchedWallRestart = requires(Lane& l, bool top, double w, int n, double ab) {
-  { l.RestartAtMatchedWall(top, w, n, ab) } -> std::same_as<bool>;
+  l.RestartAtMatchedWall(top, w, n, ab);
   { l.restart_photon() } -> std::same_as<const Photon*>;
+  { l.photons_left() } -> std::same_as<uint64_t>;
 };
 
 namespace x4_internal {
@@ -243,16 +248,16 @@ template <bool kAnalog, bool kRestart, class Lane>
   // Matched-index walls whose photons the lanes end and restart in place (see WalkX4).
   const Photon* fresh = nullptr;
   if constexpr (kRestart) fresh = lanes[0]->restart_photon();
-  // Bit 0: the top wall's index is the slab's, bit 1: the bottom's (read without a branch: which
-  // wall a lane meets is a coin flip for the branch predictor).
-  const unsigned matched = (geom.n_above() == geom.n_inside() ? 1u : 0u) |
-                           (geom.n_below() == geom.n_inside() ? 2u : 0u);
+  // All ones where a lane heading up (down) meets a wall of matched index.
+  const I4 matched_up = SplatI(geom.n_above() == geom.n_inside() ? -1 : 0);
+  const I4 matched_down = SplatI(geom.n_below() == geom.n_inside() ? -1 : 0);
+  const I4 zero_i = SplatI(0);
   const D4 fresh_dx = Splat(fresh ? fresh->d.x : 0.0), fresh_dy = Splat(fresh ? fresh->d.y : 0.0);
   const D4 fresh_dz = Splat(fresh ? fresh->d.z : 0.0), fresh_w = Splat(fresh ? fresh->w : 0.0);
   // A restarted lane's caps (its new photon: no step, no scattering yet).
   Caps fresh_caps = caps;
   fresh_caps.Set(0, 0, 0);
-  const int64_t fresh_limit = fresh_caps.limit[0];
+  const I4 fresh_limit = SplatI(fresh_caps.limit[0]);
 
   while (live) {
     const D4 px = st->px, py = st->py, pz = st->pz, dx = st->dx, dy = st->dy, dz = st->dz;
@@ -276,6 +281,12 @@ template <bool kAnalog, bool kRestart, class Lane>
     t = Select(dz != zero, t, inf);
     const I4 collides = inside | (s < t);
     I4 ok = fast & collides & ~capped;
+    // The lanes at a wall: the free path (the fast ziggurat path) ends beyond it; of those, the
+    // ones that restart in the vectors (a matched wall, a photon left to start).
+    const I4 wall = fast & ~collides & (t < inf) & ~capped;
+    I4 q = zero_i;
+    if constexpr (kRestart) q = wall & Select(dz > zero, matched_up, matched_down) &
+                                (caps.left > zero_i);
     // The collision (SingleBandPath::Collide).
     D4 w_new = w, ab_new = ab;
     if constexpr (kAnalog) {
@@ -319,35 +330,28 @@ template <bool kAnalog, bool kRestart, class Lane>
     const D4 c = sin_theta * cos_phi, ss = sin_theta * sin_phi;
     const D4 ndx = sx * c + tx * ss + dx * mu, ndy = sy * c + ty * ss + dy * mu,
              ndz = sz * c + tz * ss + dz * mu;
-    // The lanes at a wall: the free path (the fast ziggurat path) ends beyond it.
-    const I4 wall = fast & ~collides & (t < inf) & ~capped;
-    const unsigned bits = Bits(ok, wall);
-    unsigned at_wall = bits >> 4;
-    unsigned scalar = live & ~(bits & 15u) & ~at_wall;
+    // Bits 0-3: ok or restarted, 4-7: at a wall (ok and wall are disjoint, q is in wall).
+    const unsigned bits = Bits(ok | q, wall);
+    const unsigned restarted = bits & bits >> 4;
+    unsigned at_wall = bits >> 4 & ~bits;
+    unsigned scalar = live & ~(bits | bits >> 4) & 15u;
     // At a matched wall, when the lane's next photon starts without a draw: the photon
     // leaves unchanged (CrossWall's first case; the slab's tally needs neither the exit point
     // nor the direction), the lane tallies it and restarts, and the new photon's state goes
     // into the vectors, its generator advanced by the free path's one draw.
     if constexpr (kRestart) {
-      unsigned restarted = 0;
-      for (unsigned m = at_wall; m; m &= m - 1) {
+      for (unsigned m = restarted; m; m &= m - 1) {
         const int i = __builtin_ctz(m);
         // (The lane's pre-step values read from *st: indexing the registers would store
         // them.)
-        const bool top = st->dz[i] > 0;
-        if ((matched >> (top ? 0 : 1) & 1u) &&
-            lanes[i]->RestartAtMatchedWall(top, st->w[i], static_cast<int>(st->n_scatter[i]),
-                                           st->absorbed[i])) {
-          restarted |= 1u << i;
-          caps.limit[i] = fresh_limit;
-          caps.offset[i] = 0;
-        }
+        lanes[i]->RestartAtMatchedWall(st->dz[i] > 0, st->w[i],
+                                       static_cast<int>(st->n_scatter[i]), st->absorbed[i]);
       }
-      at_wall &= ~restarted;
+      caps.limit = Select(q, fresh_limit, caps.limit);
+      caps.offset = Select(q, zero_i, caps.offset);
+      caps.left += q;  // (q is -1 where set)
       // Every lane's new state (a restarted lane's new photon); the lanes whose step was not
       // the common one are put back from *st and stepped in scalar code below.
-      const I4 q = -((SplatI(restarted) >> I4{0, 1, 2, 3}) & 1);
-      const I4 zero_i = SplatI(0);
       *nx = State{Select(q, zero, qx),          Select(q, zero, qy),
                   Select(q, zero, qz),          Select(q, fresh_dx, ndx),
                   Select(q, fresh_dy, ndy),     Select(q, fresh_dz, ndz),
@@ -401,7 +405,7 @@ template <class Lane>
                                           int64_t max_steps) {
   using namespace x4_internal;
   const auto& path = lanes[0]->path;
-  Caps caps;
+  Caps caps{};
   caps.max_scatterings = path.max_scatterings();
   caps.max_steps = max_steps;
   // The state before the step (*st) and after it (*nx), swapped after every step.
