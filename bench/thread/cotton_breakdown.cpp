@@ -4,8 +4,9 @@
 // theta_in, theta_out and band: each row's share of the error^2 numerator and of the energy.
 //
 //   cotton_breakdown [--photons N] [--threads T] [--forced M] [--spec FILE] [--no-fold] [--weights]
-//                    [--tally-roulette T] [--plain] [--seed S]
+//                    [--tally-roulette T] [--plain] [--seed S] [--pilot P]
 // --plain: the beam estimator's plain sampling (ThreadJob::beam_importance = false), for before/after.
+// --pilot P: ThreadJob::hero_pilot (photons of the hero-weight pilot; 0: uniform heroes).
 #include <chrono>
 #include <cmath>
 #include <cstdint>
@@ -91,6 +92,7 @@ int main(int argc, char** argv) {
   std::string spec_path = std::string(WEFT_SOURCE_DIR) + "/examples/cotton-thread.json";
   long long photons = 200000;
   int threads = 2, forced = -1;
+  long long pilot = -1;
   bool fold = true, weights = false, plain = false;
   double roulette = -1;
   long long seed = -1;
@@ -105,6 +107,7 @@ int main(int argc, char** argv) {
     if (!std::strcmp(argv[i], "--photons")) photons = std::atoll(next());
     else if (!std::strcmp(argv[i], "--threads")) threads = std::atoi(next());
     else if (!std::strcmp(argv[i], "--forced")) forced = std::atoi(next());
+    else if (!std::strcmp(argv[i], "--pilot")) pilot = std::atoll(next());
     else if (!std::strcmp(argv[i], "--spec")) spec_path = next();
     else if (!std::strcmp(argv[i], "--no-fold")) fold = false;
     else if (!std::strcmp(argv[i], "--weights")) weights = true;
@@ -141,6 +144,7 @@ int main(int argc, char** argv) {
     WeightHistogram(job, photons);
     return 0;
   }
+  if (pilot >= 0) job.hero_pilot = static_cast<int>(pilot);
   const double cpu0 = CpuSeconds();
   const auto t0 = std::chrono::steady_clock::now();
   auto r = weft::thread::RunThreadJob(job);
@@ -204,9 +208,9 @@ int main(int argc, char** argv) {
           }
         }
     }
-  std::printf("photons %llu  threads %d  forced_exits %d  tally_roulette %g  fold %d  importance %d  wall %.1f s  "
+  std::printf("photons %llu  threads %d  hero_pilot %d  forced_exits %d  tally_roulette %g  fold %d  importance %d  wall %.1f s  "
               "cpu %.1f s\n",
-              static_cast<unsigned long long>(r->photons_launched), threads, job.forced_exits, job.tally_roulette,
+              static_cast<unsigned long long>(r->photons_launched), threads, job.hero_pilot, job.forced_exits, job.tally_roulette,
               fold ? 1 : 0, job.beam_importance ? 1 : 0, wall, cpu);
   std::printf("error volume %.4f  total %.4f  (recomputed %.4f)  cells*bands with f > 0: %zu of %zu\n",
               r->volume_error, r->total_error, std::sqrt(num / den), nonzero, r->volume.size());
@@ -220,9 +224,13 @@ int main(int argc, char** argv) {
   std::printf("extra (not the metric): solid-angle-weighted error, w = f Omega_perp Omega_in / sum, %.4f\n",
               std::sqrt(num_sa / den_sa));
   std::printf("table hash %016llx\n", static_cast<unsigned long long>(hash));
-  std::printf("collisions/photon %.2f  exits/photon %.2f\n",
+  std::printf("collisions/photon %.2f  exits/photon %.2f  forced directions/photon %.1f  collisions "
+              "without forced work %.1f %%\n",
               static_cast<double>(r->counters.collisions) / r->photons_launched,
-              static_cast<double>(r->counters.exits) / r->photons_launched);
+              static_cast<double>(r->counters.exits) / r->photons_launched,
+              static_cast<double>(r->counters.forced_directions) / r->photons_launched,
+              100.0 * static_cast<double>(r->counters.forced_skipped) /
+                  static_cast<double>(std::max<uint64_t>(1, r->counters.collisions)));
   std::printf("cpu x err^2 %.4f   cpu to 3 %%: %.0f s\n", cpu * r->volume_error * r->volume_error,
               cpu * (r->volume_error / 0.03) * (r->volume_error / 0.03));
   const double dth = 180.0 / static_cast<double>(nti);

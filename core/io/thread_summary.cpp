@@ -39,6 +39,7 @@ std::string ThreadSummaryJson(const thread::ThreadJob& job, const thread::Thread
       s << (k ? "," : "") << "\n      {\"wavelength_nm\": " << JsonNumberOrNull(f.wavelength_nm)
         << ", \"reflected\": " << JsonNumberOrNull(f.reflected) << ", \"reflected_se\": " << JsonNumberOrNull(f.reflected_se)
         << ", \"reflected_specular\": " << JsonNumberOrNull(f.reflected_specular)
+        << ", \"reflected_specular_se\": " << JsonNumberOrNull(f.reflected_specular_se)
         << ", \"transmitted\": " << JsonNumberOrNull(f.transmitted) << ", \"transmitted_se\": " << JsonNumberOrNull(f.transmitted_se)
         << ", \"absorbed\": " << JsonNumberOrNull(f.absorbed) << ", \"absorbed_se\": " << JsonNumberOrNull(f.absorbed_se)
         << ", \"absorbed_tallied\": " << JsonNumberOrNull(f.absorbed_tallied)

@@ -143,7 +143,7 @@ struct FracSums {
         fr.transmitted = mean[1]; fr.transmitted_se = se[1];
         fr.absorbed = mean[2]; fr.absorbed_se = se[2];
         fr.absorbed_tallied = mean[3]; fr.absorbed_tallied_se = se[3];
-        fr.reflected_specular = mean[4];
+        fr.reflected_specular = mean[4]; fr.reflected_specular_se = se[4];
       }
     }
     return rows;

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <optional>
 
 #include "core/base/math.h"
 #include "core/optics/fresnel.h"
@@ -38,6 +39,13 @@ Status ThreadJob::Validate() const {
     }
   }
   if (forced_exits < 0 || forced_exits > 64) return InvalidArgument("forced_exits", "must be in [0, 64]");
+  if (hero_pilot < 0) return InvalidArgument("hero_pilot", "must be >= 0 (0: uniform hero bands)");
+  if (!hero_weights.empty()) {
+    if (hero_weights.size() != model.bands.size())
+      return InvalidArgument("hero_weights", "needs one weight per band (or none)");
+    for (double w : hero_weights)
+      if (!(w > 0) || !std::isfinite(w)) return InvalidArgument("hero_weights", "must be > 0 and finite");
+  }
   if (!(tally_roulette >= 0 && tally_roulette < 1))
     return InvalidArgument("tally_roulette", "must be in [0, 1) (0: off)");
   if (forced_exits > 0 && estimator != Estimator::kBeam)
@@ -300,16 +308,67 @@ ThreadResult::Rgb RgbChannels(const RgbBandWeights& w, SpectralMode mode, const 
         f.transmitted_se = combine(f.transmitted_se, wk, b.transmitted_se);
         f.absorbed_se = combine(f.absorbed_se, wk, b.absorbed_se);
         f.absorbed_tallied_se = combine(f.absorbed_tallied_se, wk, b.absorbed_tallied_se);
+        f.reflected_specular_se = combine(f.reflected_specular_se, wk, b.reflected_specular_se);
       }
       f.reflected_se = finish(f.reflected_se);
       f.transmitted_se = finish(f.transmitted_se);
       f.absorbed_se = finish(f.absorbed_se);
       f.absorbed_tallied_se = finish(f.absorbed_tallied_se);
+      f.reflected_specular_se = finish(f.reflected_specular_se);
       out.fractions.push_back(f);
     }
   }
   return out;
 }
+
+namespace {
+
+// The hero weights of a kBeam / kShared job (ThreadJob::hero_weights, docs/thread.md "Hero
+// selection"): a pilot run of the same job over every cell of the grid (whatever cells the job
+// selects, so that a job restricted to some effects or cells gets the same weights and the same
+// bits in its cells as the full job; same forced exits and roulette, uniform heroes, its own
+// random streams) of min(hero_pilot, photons / 16) photons; e_k = its outgoing energy in band k as
+// the error metric weights it (sum over the cells of f Omega_perp), pi_k = (1 - kHeroMix) / K +
+// kHeroMix e_k / sum e. Empty (uniform) when the pilot would be below 256 photons or found no
+// exit. Deterministic: a function of the job alone (any number of threads).
+constexpr double kHeroMix = 0.75;
+constexpr uint64_t kPilotTaskOffset = 1ull << 40;  // disjoint from every run's task ids
+
+StatusOr<std::vector<double>> PilotHeroWeights(const ThreadJob& job) {
+  const uint64_t n = std::min<uint64_t>(static_cast<uint64_t>(job.hero_pilot), job.accuracy.photons / 16);
+  if (n < 256) return std::vector<double>{};
+  ThreadJob pj = job;
+  pj.accuracy = ThreadAccuracy{};
+  pj.accuracy.photons = n;
+  pj.progress = nullptr;
+  pj.on_beam_round = nullptr;
+  pj.beam_resume = nullptr;
+  internal::RunClock clock;
+  clock.photons_total = n;
+  const std::vector<uint8_t> rows(job.grid.incident_bins(), 1), cells;  // every cell
+  auto r = internal::RunBeam(pj, job.model, rows, cells, kPilotTaskOffset, clock, nullptr, nullptr);
+  if (!r.ok()) return r.status();
+  if (r->cancelled) return Cancelled("thread job cancelled");
+  const BrdfGrid& g = job.grid;
+  const size_t K = job.model.bands.size(), n_in = g.incident_bins(), n_out = g.outgoing_bins();
+  std::vector<double> e(K, 0.0);
+  for (size_t ib = 0; ib < n_in; ++ib)
+    for (size_t to = 0; to < g.theta_out.bins(); ++to)
+      for (size_t po = 0; po < g.phi_out.bins(); ++po) {
+        const double proj = internal::ProjectedSolidAngle(g, to, po);
+        const size_t c = ib * n_out + to * g.phi_out.bins() + po;
+        for (size_t k = 0; k < K; ++k) e[k] += proj * r->value[c * K + k];
+      }
+  double sum = 0;
+  for (double x : e) sum += x;
+  if (!(sum > 0) || !std::isfinite(sum)) return std::vector<double>{};
+  std::vector<double> pi(K);
+  for (size_t k = 0; k < K; ++k)
+    pi[k] = (1.0 - kHeroMix) / static_cast<double>(K) + kHeroMix * std::max(0.0, e[k]) / sum;
+  return pi;
+}
+
+}  // namespace
 
 StatusOr<ThreadResult> RunThreadJob(const ThreadJob& job) {
   WEFT_RETURN_IF_ERROR(job.Validate());
@@ -367,15 +426,26 @@ StatusOr<ThreadResult> RunThreadJob(const ThreadJob& job) {
   if (job.effects.volume != VolumeEffect::kNone) {
     // Checkpoint hooks (beam_resume, on_beam_round): kBeam over all bands at once only.
     const bool hooks = job.spectral == SpectralMode::kShared || K == 1;
+    std::optional<ThreadJob> piloted;  // the job with the pilot's hero weights
     auto run_part = [&](const ThreadModel& m, uint64_t task_offset) {
       return job.estimator == Estimator::kBeam
-                 ? internal::RunBeam(job, m, res.incident_selected, cells, task_offset, clock,
+                 ? internal::RunBeam(piloted ? *piloted : job, m, res.incident_selected, cells, task_offset, clock,
                                      hooks ? job.beam_resume : nullptr, hooks ? &job.on_beam_round : nullptr)
                  : internal::RunVsf(job, m, res.incident_selected, cells, task_offset, clock);
     };
     std::vector<std::pair<size_t, internal::VolumeRun>> parts;  // (first band, run)
     if (job.spectral == SpectralMode::kShared || K == 1) {
       clock.photons_total = job.accuracy.photons;
+      if (job.estimator == Estimator::kBeam && K > 1 && job.hero_weights.empty()) {
+        auto pi = PilotHeroWeights(job);
+        if (!pi.ok()) return pi.status();
+        if (!pi->empty()) {
+          piloted = job;
+          piloted->hero_weights = std::move(pi).value();
+        }
+      }
+      if (job.estimator == Estimator::kBeam && K > 1)
+        res.hero_weights = piloted ? piloted->hero_weights : job.hero_weights;
       auto r = run_part(job.model, 0);
       if (!r.ok()) return r.status();
       parts.emplace_back(0, std::move(r).value());

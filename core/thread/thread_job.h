@@ -119,6 +119,13 @@ struct ThreadJob {
   bool beam_importance = true;
   // kBeam: forced exits per collision (tracer.h; 0 = off, every photon tallies its one real exit).
   int forced_exits = 0;
+  // kBeam with kShared and several bands: the hero band's selection probabilities
+  // (ThreadTracer::SetHeroWeights; docs/thread.md, "Hero selection"). Empty: set by a pilot run
+  // of min(hero_pilot, photons / 16) photons (its outgoing energy per band e_k gives
+  // pi_k = 0.25 / K + 0.75 e_k / sum e), or uniform if that is below 256 photons or
+  // hero_pilot = 0.
+  std::vector<double> hero_weights;
+  int hero_pilot = 2048;
   // kBeam: Russian roulette on the table's exit records (docs/thread.md, "Tally roulette"): a
   // record whose largest band weight w is below this survives with probability w / threshold and
   // is then tallied with weight threshold (unbiased). 0 = off. R, T, A and the cross-section
@@ -146,7 +153,7 @@ struct ThreadJob {
 struct FractionRow {
   double alpha_lo_deg = 0, alpha_hi_deg = 0, wavelength_nm = 0;
   uint64_t photons = 0;
-  double reflected = 0, reflected_se = 0, reflected_specular = 0;
+  double reflected = 0, reflected_se = 0, reflected_specular = 0, reflected_specular_se = 0;
   double transmitted = 0, transmitted_se = 0;
   double absorbed = 0, absorbed_se = 0;
   double absorbed_tallied = 0, absorbed_tallied_se = 0;
@@ -184,7 +191,10 @@ struct ThreadResult {
   // Layout [(ai * 2 alpha_bins + ao) * bands + band]. Surface reflection is not included.
   std::vector<double> cross_section, cross_section_se;
   TraceCounters counters;
-  uint64_t photons_launched = 0;
+  uint64_t photons_launched = 0;  // of the run itself (a hero pilot's photons are not included)
+  // kBeam, several bands: the hero selection probabilities used (ThreadJob::hero_weights or the
+  // pilot's); empty: uniform.
+  std::vector<double> hero_weights;
   double volume_error = 0;   // energy-weighted relative error of the volume part (all bands)
   double total_error = 0;    // the same for surface + volume
   double seconds = 0;

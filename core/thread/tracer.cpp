@@ -1,6 +1,7 @@
 #include "core/thread/tracer.h"
 
 #include <algorithm>
+#include <cmath>
 #include <sstream>
 
 namespace weft::thread {
@@ -13,6 +14,7 @@ void TraceCounters::Add(const TraceCounters& o) {
   exits += o.exits;
   roulette_kills += o.roulette_kills;
   forced_skipped += o.forced_skipped;
+  forced_directions += o.forced_directions;
   step_limit += o.step_limit;
   max_order = std::max(max_order, o.max_order);
 }
@@ -21,9 +23,33 @@ std::string TraceCounters::ToString() const {
   std::ostringstream s;
   s << "TraceCounters{photons=" << photons << " collisions=" << collisions
     << " collisions_after_first=" << collisions_after_first << " wall_hits=" << wall_hits
-    << " exits=" << exits << " roulette_kills=" << roulette_kills << " forced_skipped=" << forced_skipped << " step_limit=" << step_limit
+    << " exits=" << exits << " roulette_kills=" << roulette_kills << " forced_skipped=" << forced_skipped
+    << " forced_directions=" << forced_directions << " step_limit=" << step_limit
     << " max_order=" << max_order << "}";
   return s.str();
+}
+
+Status ThreadTracer::SetHeroWeights(std::vector<double> pi) {
+  const size_t K = sigma_t_.size();
+  hero_pi_.clear();
+  hero_cdf_.clear();
+  inv_k_pi_.clear();
+  if (pi.empty()) return Status::Ok();
+  if (pi.size() != K) return InvalidArgument("hero_weights", "needs one weight per band");
+  double sum = 0;
+  for (double x : pi) {
+    if (!(x > 0) || !std::isfinite(x)) return InvalidArgument("hero_weights", "must be > 0 and finite");
+    sum += x;
+  }
+  double acc = 0;
+  for (size_t k = 0; k < K; ++k) {
+    hero_pi_.push_back(pi[k] / sum);
+    acc += hero_pi_[k];
+    hero_cdf_.push_back(acc);
+    inv_k_pi_.push_back(1.0 / (static_cast<double>(K) * hero_pi_[k]));
+  }
+  hero_cdf_[K - 1] = 1.0;
+  return Status::Ok();
 }
 
 StatusOr<ThreadTracer> ThreadTracer::Create(const ThreadModel& model, VolumeOrder order) {

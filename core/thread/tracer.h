@@ -26,6 +26,16 @@
 // every band and bounded (w_b <= K). With K = 1 it is ordinary weighted ("implicit capture")
 // transport.
 //
+// Hero selection (SetHeroWeights; the beam estimator's pilot sets it, thread_job.cpp): the hero
+// may be picked with probabilities pi_k instead of 1 / K. The one-sample MIS denominator is then
+// sum_k pi_k p_k, so w_b = f_b / sum_k pi_k p_k = a_b r_b / mean_k r_k with r_k = pi_k / pi_h at the
+// start (then times p_k / p_h as before) and a_b = w0 / (K pi_b): unbiased for any pi > 0 (sum over
+// h of pi_h p_h f_b / sum_k pi_k p_k = f_b), bounded by 1 / min pi. Every photon still starts with
+// w_b = w0 in every band; the rarely picked bands' weights carry the 1 / (K pi_b). The roulettes
+// see these weights unchanged (weighing them by pi_b / pi_max instead, so that bands picked rarely
+// count less, was measured worse: the minor bands' errors grew more than the main ones' fell).
+// Uniform (empty pi) is bit for bit the earlier walk.
+//
 // Effects: kMultiple follows every order; kSingle samples collisions only until the first
 // scattering, after which the photon is attenuated deterministically by e^{-sigma_t,b l} along its
 // straight path (and its wall reflections) to the exit: it returns scattering orders 0 and 1 only,
@@ -112,6 +122,7 @@ struct TraceCounters {
   uint64_t exits = 0;                   // refractions out
   uint64_t roulette_kills = 0;
   uint64_t forced_skipped = 0;          // collisions whose forced exits were all rouletted at once
+  uint64_t forced_directions = 0;       // forced-exit directions drawn
   uint64_t step_limit = 0;              // rare: paths ended at the event cap (reported, biased)
   int max_order = 0;                    // highest scattering order that exited
   void Add(const TraceCounters& o);
@@ -132,6 +143,11 @@ class ThreadTracer {
   double n_host() const { return n_host_; }
   VolumeOrder order() const { return order_; }
   const SpectralPhaseTable& phase_table() const { return phase_; }
+
+  // Hero selection probabilities pi_k (file comment, "Hero selection"): one per band, each > 0 and
+  // finite, normalised here. Empty: uniform (1 / K, the default; bit for bit the earlier walk).
+  Status SetHeroWeights(std::vector<double> pi);
+  const std::vector<double>& hero_weights() const { return hero_pi_; }
 
   // Traces a photon just refracted into the thread at wall point (px, py) with inward unit
   // direction d, carrying weight w0 (the Fresnel transmittance of the entry) in every band.
@@ -174,6 +190,15 @@ class ThreadTracer {
   bool same_sigma_t_ = true;
   SpectralPhaseTable phase_;
   const ziggurat_internal::Tables* exp_tables_ = nullptr;
+  // Non-uniform hero selection (empty: uniform): pi_k, their cumulative sums, 1 / (K pi_k).
+  std::vector<double> hero_pi_, hero_cdf_, inv_k_pi_;
+  size_t DrawHero(Rng& rng) const {
+    if (hero_cdf_.empty()) return rng.UniformInt(static_cast<uint32_t>(sigma_t_.size()));
+    const double u = rng.Uniform();
+    const size_t h = static_cast<size_t>(std::upper_bound(hero_cdf_.begin(), hero_cdf_.end(), u) -
+                                         hero_cdf_.begin());
+    return std::min(h, hero_cdf_.size() - 1);
+  }
 
   template <class OnExit>
   class Path;
@@ -203,15 +228,25 @@ class ThreadTracer::Path {
         forced_exits_(forced_exits),
         forced_roulette_(forced_roulette > 0 ? forced_roulette : 0.0),
         w0_(w0),
-        hero_(K_ == 1 ? 0 : rng.UniformInt(static_cast<uint32_t>(K_))),
+        hero_(K_ == 1 ? 0 : t.DrawHero(rng)),
         st_h_(t.sigma_t_[hero_]),
         inv_st_h_(st_h_ > 0 ? 1.0 / st_h_ : 0.0),
         seg_c_(&t.seg_c_[hero_ * K_]),
         seg_f_(&t.seg_f_[hero_ * K_]),
         no_collisions_(!(st_h_ > 0)) {
-    for (size_t k = 0; k < K_; ++k) {
-      r_[k] = 1.0;
-      a_[k] = w0;
+    if (t.hero_pi_.empty()) {
+      for (size_t k = 0; k < K_; ++k) {
+        r_[k] = 1.0;
+        a_[k] = w0;
+      }
+    } else {
+      // Hero picked with probability pi_h: the MIS denominator is sum_k pi_k p_k (file comment,
+      // "Hero selection"), carried as r_k = pi_k / pi_h and a_k = w0 / (K pi_k).
+      const double inv_pi_h = 1.0 / t.hero_pi_[hero_];
+      for (size_t k = 0; k < K_; ++k) {
+        r_[k] = t.hero_pi_[k] * inv_pi_h;
+        a_[k] = w0 * t.inv_k_pi_[k];
+      }
     }
     counters_->photons++;
   }
@@ -344,6 +379,7 @@ class ThreadTracer::Path {
     SpectralPhaseTable::Rows rows[kBatch];
     for (int m = 0; m < forced_exits_; m += kBatch) {
       const int nb = std::min(kBatch, forced_exits_ - m);
+      counters_->forced_directions += static_cast<uint64_t>(nb);
       DrawForcedDirections(rng, nb, u, phi);
       t_.phase_.SampleRowsBatch(hero_, u, static_cast<size_t>(nb), mu, rows);
       for (int i = 0; i < nb; ++i) {
@@ -392,6 +428,7 @@ class ThreadTracer::Path {
     Kept kept[kBatch];
     for (int m = 0; m < forced_exits_; m += kBatch) {
       const int nb = std::min(kBatch, forced_exits_ - m);
+      counters_->forced_directions += static_cast<uint64_t>(nb);
       DrawForcedDirections(rng, nb, u, phi);
       t_.phase_.SampleBatch(hero_, u, static_cast<size_t>(nb), mu, lo);
       int nk = 0;

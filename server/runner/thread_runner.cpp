@@ -87,7 +87,10 @@ void EncodeEngine(CanonicalEncoder& e, const thread::ThreadJob& j) {
       .Int("vsf_theta_bins", j.vsf_theta_bins).Int("vsf_phi_bins", j.vsf_phi_bins)
       .Int("vsf_psi_bins", j.vsf_psi_bins).Int("loop_subsamples", j.loop_subsamples)
       .Bool("fold_symmetries", j.fold_symmetries)
-      .Int("forced_exits", j.forced_exits);
+      .Int("forced_exits", j.forced_exits)
+      .Int("hero_pilot", j.hero_pilot)
+      .Int("hero_weights", static_cast<int64_t>(j.hero_weights.size()));
+  for (double w : j.hero_weights) e.Double("hero_weight", w);
 }
 
 // True if `m` sets no field outside `known` (fields added to the API later keep a job away from

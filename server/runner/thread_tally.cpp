@@ -23,11 +23,12 @@ bool SameBits(const std::vector<double>& a, const std::vector<double>& b) {
 }
 
 // Fields of a FractionRow as doubles (photons separately), in a fixed order.
-constexpr int kFractionDoubles = 12;
+constexpr int kFractionDoubles = 13;
 void FractionToArray(const thread::FractionRow& f, double* d) {
   const double v[kFractionDoubles] = {f.alpha_lo_deg, f.alpha_hi_deg, f.wavelength_nm, f.reflected,
                                       f.reflected_se, f.reflected_specular, f.transmitted, f.transmitted_se,
-                                      f.absorbed, f.absorbed_se, f.absorbed_tallied, f.absorbed_tallied_se};
+                                      f.absorbed, f.absorbed_se, f.absorbed_tallied, f.absorbed_tallied_se,
+                                      f.reflected_specular_se};
   std::memcpy(d, v, sizeof v);
 }
 void FractionFromArray(const double* d, thread::FractionRow* f) {
@@ -35,7 +36,7 @@ void FractionFromArray(const double* d, thread::FractionRow* f) {
   f->reflected = d[3]; f->reflected_se = d[4]; f->reflected_specular = d[5];
   f->transmitted = d[6]; f->transmitted_se = d[7];
   f->absorbed = d[8]; f->absorbed_se = d[9];
-  f->absorbed_tallied = d[10]; f->absorbed_tallied_se = d[11];
+  f->absorbed_tallied = d[10]; f->absorbed_tallied_se = d[11]; f->reflected_specular_se = d[12];
 }
 
 }  // namespace
@@ -186,7 +187,7 @@ StatusOr<ThreadTally> MergeThreadTallies(const std::vector<ThreadTally>& ts) {
     for (const ThreadTally& t : ts) n += t.fractions[r].photons;
     thread::FractionRow& f = m.fractions[r];
     f.photons = n;
-    double mean[5] = {0, 0, 0, 0, 0}, var[4] = {0, 0, 0, 0};
+    double mean[5] = {0, 0, 0, 0, 0}, var[5] = {0, 0, 0, 0, 0};
     for (const ThreadTally& t : ts) {
       const thread::FractionRow& g = t.fractions[r];
       const double w = static_cast<double>(g.photons);
@@ -196,17 +197,19 @@ StatusOr<ThreadTally> MergeThreadTallies(const std::vector<ThreadTally>& ts) {
       var[1] += (w * g.transmitted_se) * (w * g.transmitted_se);
       var[2] += (w * g.absorbed_se) * (w * g.absorbed_se);
       var[3] += (w * g.absorbed_tallied_se) * (w * g.absorbed_tallied_se);
+      var[4] += (w * g.reflected_specular_se) * (w * g.reflected_specular_se);
     }
     const double dn = static_cast<double>(n);
     if (n == 0) {
       f.reflected = f.transmitted = f.absorbed = f.absorbed_tallied = f.reflected_specular = 0;
-      f.reflected_se = f.transmitted_se = f.absorbed_se = f.absorbed_tallied_se = 0;
+      f.reflected_se = f.transmitted_se = f.absorbed_se = f.absorbed_tallied_se = f.reflected_specular_se = 0;
       continue;
     }
     f.reflected = mean[0] / dn; f.transmitted = mean[1] / dn; f.absorbed = mean[2] / dn;
     f.absorbed_tallied = mean[3] / dn; f.reflected_specular = mean[4] / dn;
     f.reflected_se = std::sqrt(var[0]) / dn; f.transmitted_se = std::sqrt(var[1]) / dn;
     f.absorbed_se = std::sqrt(var[2]) / dn; f.absorbed_tallied_se = std::sqrt(var[3]) / dn;
+    f.reflected_specular_se = std::sqrt(var[4]) / dn;
   }
   m.volume_error = 0;  // recomputed by the caller on the job's grid
   return m;

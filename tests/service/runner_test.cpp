@@ -109,7 +109,7 @@ TEST(ThreadRunner, PlanAndCacheKey) {
 // engine's job that affects a result. When one of these structs changes, check that every new
 // field that changes results is encoded (or a stale result would be served for a new setting),
 // then update the sizes here.
-constexpr size_t kThreadJobSize = 592, kThreadModelSize = 64, kThreadBandSize = 40, kThreadSurfaceSize = 24,
+constexpr size_t kThreadJobSize = 624, kThreadModelSize = 64, kThreadBandSize = 40, kThreadSurfaceSize = 24,
                  kThreadEffectsSize = 200, kThreadAccuracySize = 24;  // x86-64, libstdc++
 TEST(ThreadRunner, CacheKeyCoversTheEngineJob) {
   EXPECT_EQ(sizeof(thread::ThreadJob), kThreadJobSize) << "thread::ThreadJob changed";

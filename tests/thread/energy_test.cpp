@@ -132,7 +132,13 @@ TEST(ThreadEnergy, VsfAbsorbingBookkeepingAndAgainstBeam) {
         << f.alpha_lo_deg << " " << f.wavelength_nm << ": vsf " << f.transmitted << " beam " << b.transmitted;
     EXPECT_LT(std::abs(f.absorbed - b.absorbed), 4 * std::hypot(f.absorbed_se, b.absorbed_se))
         << f.alpha_lo_deg << " " << f.wavelength_nm;
-    EXPECT_NEAR(f.reflected_specular, b.reflected_specular, 0.01) << f.alpha_lo_deg;
+    // The entry's Fresnel reflection, a function of (alpha, b) sampled by both estimators: within
+    // 4 sigma (was a fixed 0.01, below one standard error in the grazing bin: ~450 photons there).
+    ASSERT_GT(f.reflected_specular_se, 0.0);
+    ASSERT_GT(b.reflected_specular_se, 0.0);
+    EXPECT_LT(std::abs(f.reflected_specular - b.reflected_specular),
+              4 * std::hypot(f.reflected_specular_se, b.reflected_specular_se))
+        << f.alpha_lo_deg;
   }
 }
 

@@ -83,12 +83,32 @@ TEST(ThreadEstimators, VsfAndBeamAgreeWithinMonteCarloError) {
   }
 }
 
-TEST(ThreadEstimators, SharedSpectralPathsAreUnbiased) {
+// Three bands with different sigma_t, albedo and phase function, 30-degree cells.
+ThreadJob ThreeBandJob() {
   ThreadJob job;
   job.model.radius_um = 40;
   job.model.bands = {HgBand(450, 0.12, 0.03, 0.8), HgBand(550, 0.06, 0.01, 0.5),
                      HgBand(650, 0.02, 0.001, 0.1)};
   job.grid = BrdfGrid::ThreadGrid(3, 12);
+  return job;
+}
+
+// R, T and A of two independent runs per inclination and band, within 4 sigma.
+void ExpectFractionsAgree(const ThreadResult& x, const ThreadResult& y) {
+  ASSERT_EQ(x.fractions.size(), y.fractions.size());
+  for (size_t i = 0; i < x.fractions.size(); ++i) {
+    const FractionRow &a = x.fractions[i], &b = y.fractions[i];
+    EXPECT_LT(std::abs(a.reflected - b.reflected), 4 * std::hypot(a.reflected_se, b.reflected_se))
+        << a.alpha_lo_deg << " " << a.wavelength_nm;
+    EXPECT_LT(std::abs(a.transmitted - b.transmitted), 4 * std::hypot(a.transmitted_se, b.transmitted_se))
+        << a.alpha_lo_deg << " " << a.wavelength_nm;
+    EXPECT_LT(std::abs(a.absorbed - b.absorbed), 4 * std::hypot(a.absorbed_se, b.absorbed_se))
+        << a.alpha_lo_deg << " " << a.wavelength_nm;
+  }
+}
+
+TEST(ThreadEstimators, SharedSpectralPathsAreUnbiased) {
+  ThreadJob job = ThreeBandJob();
   job.effects.surface = false;
   job.seed = 33;
   job.threads = 2;
@@ -102,13 +122,8 @@ TEST(ThreadEstimators, SharedSpectralPathsAreUnbiased) {
 
   ExpectAgreement(Compare(shared->volume, shared->volume_se, indep->volume, indep->volume_se, 0.2),
                   "shared vs independent table");
-  for (size_t i = 0; i < shared->fractions.size(); ++i) {
-    const FractionRow &a = shared->fractions[i], &b = indep->fractions[i];
-    EXPECT_LT(std::abs(a.reflected - b.reflected), 4 * std::hypot(a.reflected_se, b.reflected_se))
-        << a.alpha_lo_deg << " " << a.wavelength_nm;
-    EXPECT_LT(std::abs(a.transmitted - b.transmitted), 4 * std::hypot(a.transmitted_se, b.transmitted_se))
-        << a.alpha_lo_deg << " " << a.wavelength_nm;
-  }
+  ASSERT_EQ(shared->hero_weights.size(), 3u);  // the pilot's (1M photons: 2048 in the pilot)
+  ExpectFractionsAgree(*shared, *indep);
 }
 
 TEST(ThreadEstimators, ForcedExitsAreUnbiased) {
@@ -170,6 +185,31 @@ TEST(ThreadEstimators, TallyRouletteIsUnbiased) {
   ExpectAgreement(Compare(on->volume, on->volume_se, off->volume, off->volume_se, 0.2), "tally roulette vs none");
   std::printf("roulette off: %.1f s error %.4f; 0.05: %.1f s error %.4f\n", off->seconds, off->volume_error,
               on->seconds, on->volume_error);
+}
+
+TEST(ThreadEstimators, NonUniformHeroSelectionIsUnbiased) {
+  // Hero band picked with probabilities pi (ThreadTracer::SetHeroWeights; the MIS denominator
+  // sum_k pi_k p_k) against uniform heroes, independent seeds: three bands with different
+  // sigma_t, albedo and phase function, forced exits and the roulettes on, the absorbing band
+  // chosen rarely (pi 0.05), so its weights carry the 1 / (K pi) boost.
+  ThreadJob job = ThreeBandJob();
+  job.effects.surface = false;
+  job.threads = 2;
+  job.forced_exits = 4;
+  job.seed = 81;
+  job.accuracy.photons = 300'000;
+  job.hero_pilot = 0;  // uniform
+  auto uniform = RunThreadJob(job);
+  ASSERT_TRUE(uniform.ok()) << uniform.status().ToString();
+  EXPECT_TRUE(uniform->hero_weights.empty());
+  job.seed = 82;
+  job.hero_weights = {0.05, 0.25, 0.7};
+  auto skewed = RunThreadJob(job);
+  ASSERT_TRUE(skewed.ok()) << skewed.status().ToString();
+  ASSERT_EQ(skewed->hero_weights.size(), 3u);
+  ExpectAgreement(Compare(skewed->volume, skewed->volume_se, uniform->volume, uniform->volume_se, 0.2),
+                  "hero weights vs uniform heroes");
+  ExpectFractionsAgree(*skewed, *uniform);
 }
 
 TEST(ThreadEstimators, FoldedSymmetriesAgreeWithUnfoldedTallies) {
