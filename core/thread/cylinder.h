@@ -72,6 +72,15 @@ class ThreadWall {
   double MinDistanceToWall(const Vec3& q) const {
     return std::max(0.0, (r_ - std::sqrt(q.x * q.x + q.y * q.y)) * (1 - 1e-12) - 1e-12 * r_);
   }
+  // Exit(q, d).t, and the cosine of the incidence there from the unsnapped hit point (within a
+  // few ulp of |d . Exit(q, d).n|): what the forced-exit roulette's first per-direction bound and
+  // its test for total internal reflection need, without the snap, the normal or Fresnel.
+  double ExitDistanceAndCosine(const Vec3& q, const Vec3& d, double* cos_inc) const {
+    const double t = DistanceToWall(q.x, q.y, d, r_);
+    const double hx = q.x + t * d.x, hy = q.y + t * d.y;
+    *cos_inc = std::abs(hx * d.x + hy * d.y) / r_;
+    return t;
+  }
   Vec3 Snap(const Vec3& p, const BoundaryHit&) const {
     double x = p.x, y = p.y;
     ProjectToWall(&x, &y, r_);

@@ -64,7 +64,8 @@
 // bounds of SpectralPhaseTable (per group of 4 bands j beyond 16 bands): C e^{-sigma_t,min t} (1 - F) >= B2
 // whatever the direction),
 // then B1 = C (1 - F) e^{-sigma_t,min t} per record once its wall distance t and Fresnel F are
-// known (before its table rows are read), then B2. Each stage with bound B below the limit so far
+// known (before its table rows are read; in geometries with ExitDistanceAndCosine, ThreadWall,
+// first C e^{-sigma_t,min t} from t alone, before the snapped hit and Fresnel), then B2. Each stage with bound B below the limit so far
 // (tau at first) keeps with probability B / limit and sets limit = B; a survivor is scaled by
 // tau / limit. The probabilities telescope: a record survives with min(1, B0, B1, B2) / tau and is
 // scaled by the inverse, unbiased whatever the bounds; with B0 >= B1 >= B2 (tested) that is
@@ -426,6 +427,13 @@ class ThreadTracer::Path {
     uint32_t lo[kBatch];
     CosSin phi[kBatch];
     Kept kept[kBatch];
+    // cos^2 of the incidence below which the wall surely reflects totally (geometries with
+    // ExitDistanceAndCosine: one outside index); 1 - eta^2 is the exact limit.
+    double tir_cos2 = 0;
+    if constexpr (kCheapExitBound<G>) {
+      const double eta = 1.0 / geom.n_inside();
+      tir_cos2 = (1.0 - eta * eta) * (1.0 - 1e-9);
+    }
     for (int m = 0; m < forced_exits_; m += kBatch) {
       const int nb = std::min(kBatch, forced_exits_ - m);
       counters_->forced_directions += static_cast<uint64_t>(nb);
@@ -435,16 +443,40 @@ class ThreadTracer::Path {
       for (int i = 0; i < nb; ++i) {
         Kept& k = kept[nk];
         k.fd = RotateDirection(d, mu[i], phi[i].c, phi[i].s);
-        k.hit = geom.Exit(p, k.fd);
-        if (!std::isfinite(k.hit.t)) continue;
-        k.inv_eta = k.hit.n_outside / geom.n_inside();
-        k.F = FresnelDielectric(std::abs(Dot(k.fd, k.hit.n)), k.inv_eta);
-        if (k.F >= 1.0) continue;
         k.lim = lim0;
-        const double b1 = c * (1.0 - k.F) * std::exp(-t_.sigma_t_min_ * k.hit.t);
-        if (b1 < k.lim) {
-          if (!(b1 > 0) || rng.Uniform() * k.lim >= b1) continue;
-          k.lim = b1;
+        if constexpr (kCheapExitBound<G>) {
+          // B1 in two steps: c e^{-sigma_t,min t} from the wall distance alone (a bound of B1, as
+          // 1 - F <= 1), before the snapped hit, its normal and Fresnel; directions surely beyond
+          // the critical angle (cos^2 below tir_cos2, a relative 1e-9 under the exact limit) leave
+          // nothing and are dropped at once. Then B1 = that times (1 - F) for the survivors.
+          double cos_inc;
+          const double t = geom.ExitDistanceAndCosine(p, k.fd, &cos_inc);
+          if (!std::isfinite(t) || cos_inc * cos_inc < tir_cos2) continue;
+          const double b1a = c * std::exp(-t_.sigma_t_min_ * t);
+          if (b1a < k.lim) {
+            if (!(b1a > 0) || rng.Uniform() * k.lim >= b1a) continue;
+            k.lim = b1a;
+          }
+          k.hit = geom.Exit(p, k.fd);
+          k.inv_eta = k.hit.n_outside / geom.n_inside();
+          k.F = FresnelDielectric(std::abs(Dot(k.fd, k.hit.n)), k.inv_eta);
+          if (k.F >= 1.0) continue;
+          const double b1 = b1a * (1.0 - k.F);
+          if (b1 < k.lim) {
+            if (!(b1 > 0) || rng.Uniform() * k.lim >= b1) continue;
+            k.lim = b1;
+          }
+        } else {
+          k.hit = geom.Exit(p, k.fd);
+          if (!std::isfinite(k.hit.t)) continue;
+          k.inv_eta = k.hit.n_outside / geom.n_inside();
+          k.F = FresnelDielectric(std::abs(Dot(k.fd, k.hit.n)), k.inv_eta);
+          if (k.F >= 1.0) continue;
+          const double b1 = c * (1.0 - k.F) * std::exp(-t_.sigma_t_min_ * k.hit.t);
+          if (b1 < k.lim) {
+            if (!(b1 > 0) || rng.Uniform() * k.lim >= b1) continue;
+            k.lim = b1;
+          }
         }
         k.i = i;
         t_.phase_.PrefetchRows(lo[i]);
@@ -480,6 +512,11 @@ class ThreadTracer::Path {
     }
     return c * (1.0 + 1e-9) * static_cast<double>(K) / static_cast<double>(forced_exits_);
   }
+
+  // Geometries whose exit distance and incidence cosine come cheaper than Exit (ThreadWall).
+  template <class G>
+  static constexpr bool kCheapExitBound =
+      requires(const G& g, const Vec3& q, double* c) { g.ExitDistanceAndCosine(q, q, c); };
 
   // A lower bound on the distance from p to the wall along any direction, if the geometry has one
   // (ThreadWall::MinDistanceToWall); 0 otherwise.
