@@ -123,10 +123,16 @@ StatusOr<TabulatedBrdf> ThreadResult::ToRgbTable(BrdfMetadata meta) const {
   for (size_t i = 0; i < grid.incident_bins(); ++i)
     if (incident_selected[i]) meta.photons_per_incident_bin[i] = photons_launched;
   std::vector<float> v(rgb->volume.size()), e(rgb->volume.size());
+  size_t clamped = 0;
   for (size_t i = 0; i < v.size(); ++i) {
     v[i] = static_cast<float>(rgb->volume[i] + rgb->surface[i]);
+    if (v[i] < 0) {  // header comment: out of gamut or noise near 0
+      v[i] = 0;
+      ++clamped;
+    }
     e[i] = static_cast<float>(rgb->volume_se[i]);
   }
+  if (clamped) meta.model_version += "; " + std::to_string(clamped) + " negative channel values stored as 0";
   return TabulatedBrdf::Create(grid, std::move(meta), std::move(v), std::move(e));
 }
 

@@ -208,7 +208,11 @@ struct ThreadResult {
   StatusOr<TabulatedBrdf> ToTable(BrdfMetadata base) const;
   // effects.rgb: the channels as a table of three "bands". The EXR format names channels by
   // wavelength, so the three get the nominal wavelengths 1, 2, 3 nm (metadata
-  // "rgb_channels" in model_version says which is which); `base` as for ToTable.
+  // "rgb_channels" in model_version says which is which); `base` as for ToTable. A channel with
+  // negative band weights (e.g. linear sRGB) can come out below 0 in a cell (out of the gamut, or
+  // Monte Carlo noise where it is near 0); a table holds values >= 0, so those are stored as 0
+  // (their standard errors kept) and counted in model_version ("N negative channel values stored
+  // as 0"). ThreadResult::rgb keeps the signed values.
   StatusOr<TabulatedBrdf> ToRgbTable(BrdfMetadata base) const;
 };
 

@@ -229,6 +229,16 @@ TEST(RgbEffect, ChannelsAreTheWeightedBandSums) {
     auto t = r->ToRgbTable(BrdfMetadata{});
     ASSERT_TRUE(t.ok()) << t.status().ToString();
     EXPECT_EQ(t->bands(), 3u);
+    // The table stores the channels, negative ones (the blue channel's -0.1 weight) as 0, counted.
+    size_t negative = 0;
+    for (size_t i = 0; i < r->rgb->volume.size(); ++i) {
+      const float want = static_cast<float>(r->rgb->volume[i] + r->rgb->surface[i]);
+      negative += want < 0;
+      ASSERT_EQ(t->values()[i], want < 0 ? 0.0f : want) << i;
+    }
+    const std::string note = std::to_string(negative) + " negative channel values stored as 0";
+    EXPECT_EQ(t->metadata().model_version.find(note) != std::string::npos, negative > 0)
+        << t->metadata().model_version;
   }
 }
 
