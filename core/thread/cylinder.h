@@ -56,9 +56,11 @@ class ThreadWall {
  public:
   ThreadWall(double radius, double n_inside) : r_(radius), n_in_(n_inside) {}
   double n_inside() const { return n_in_; }
-  BoundaryHit Exit(const Vec3& p, const Vec3& d) const {
+  BoundaryHit Exit(const Vec3& p, const Vec3& d) const { return ExitAt(p, d, DistanceToWall(p.x, p.y, d, r_)); }
+  // Exit with its distance t = DistanceToWall(p, d) already known (ExitDistanceAndCosine's).
+  BoundaryHit ExitAt(const Vec3& p, const Vec3& d, double t) const {
     BoundaryHit h;
-    h.t = DistanceToWall(p.x, p.y, d, r_);
+    h.t = t;
     const Vec3 q = Snap(p + d * h.t, h);
     h.n = Vec3(q.x / r_, q.y / r_, 0.0);
     h.n_outside = 1.0;

@@ -409,12 +409,9 @@ class ThreadTracer::Path {
     double lim0 = tau;
     {
       const double b0 = c * std::exp(-t_.sigma_t_min_ * MinWallDistance(geom, p));
-      if (b0 < tau) {
-        if (!(b0 > 0) || rng.Uniform() * tau >= b0) {
-          counters_->forced_skipped++;
-          return;
-        }
-        lim0 = b0;
+      if (!Survives(rng, b0, &lim0)) {
+        counters_->forced_skipped++;
+        return;
       }
     }
     struct Kept {
@@ -453,30 +450,18 @@ class ThreadTracer::Path {
           const double t = geom.ExitDistanceAndCosine(p, k.fd, &cos_inc);
           if (!std::isfinite(t) || cos_inc * cos_inc < tir_cos2) continue;
           const double b1a = c * std::exp(-t_.sigma_t_min_ * t);
-          if (b1a < k.lim) {
-            if (!(b1a > 0) || rng.Uniform() * k.lim >= b1a) continue;
-            k.lim = b1a;
-          }
-          k.hit = geom.Exit(p, k.fd);
+          if (!Survives(rng, b1a, &k.lim)) continue;
+          k.hit = geom.ExitAt(p, k.fd, t);
           k.inv_eta = k.hit.n_outside / geom.n_inside();
           k.F = FresnelDielectric(std::abs(Dot(k.fd, k.hit.n)), k.inv_eta);
-          if (k.F >= 1.0) continue;
-          const double b1 = b1a * (1.0 - k.F);
-          if (b1 < k.lim) {
-            if (!(b1 > 0) || rng.Uniform() * k.lim >= b1) continue;
-            k.lim = b1;
-          }
+          if (k.F >= 1.0 || !Survives(rng, b1a * (1.0 - k.F), &k.lim)) continue;
         } else {
           k.hit = geom.Exit(p, k.fd);
           if (!std::isfinite(k.hit.t)) continue;
           k.inv_eta = k.hit.n_outside / geom.n_inside();
           k.F = FresnelDielectric(std::abs(Dot(k.fd, k.hit.n)), k.inv_eta);
           if (k.F >= 1.0) continue;
-          const double b1 = c * (1.0 - k.F) * std::exp(-t_.sigma_t_min_ * k.hit.t);
-          if (b1 < k.lim) {
-            if (!(b1 > 0) || rng.Uniform() * k.lim >= b1) continue;
-            k.lim = b1;
-          }
+          if (!Survives(rng, c * (1.0 - k.F) * std::exp(-t_.sigma_t_min_ * k.hit.t), &k.lim)) continue;
         }
         k.i = i;
         t_.phase_.PrefetchRows(lo[i]);
@@ -513,10 +498,23 @@ class ThreadTracer::Path {
     return c * (1.0 + 1e-9) * static_cast<double>(K) / static_cast<double>(forced_exits_);
   }
 
-  // Geometries whose exit distance and incidence cosine come cheaper than Exit (ThreadWall).
+  // One stage of the forced-exit roulette chain (file comment): a bound below the limit so far
+  // survives with probability bound / *lim and lowers the limit to it (a bound that is not below,
+  // NaN included, passes untouched and draws nothing). false: dropped.
+  static bool Survives(Rng& rng, double bound, double* lim) {
+    if (!(bound < *lim)) return true;
+    if (!(bound > 0) || rng.Uniform() * *lim >= bound) return false;
+    *lim = bound;
+    return true;
+  }
+
+  // Geometries whose exit distance and incidence cosine come cheaper than Exit (ThreadWall), and
+  // whose Exit can reuse that distance.
   template <class G>
-  static constexpr bool kCheapExitBound =
-      requires(const G& g, const Vec3& q, double* c) { g.ExitDistanceAndCosine(q, q, c); };
+  static constexpr bool kCheapExitBound = requires(const G& g, const Vec3& q, double* c) {
+    g.ExitDistanceAndCosine(q, q, c);
+    g.ExitAt(q, q, 0.0);
+  };
 
   // A lower bound on the distance from p to the wall along any direction, if the geometry has one
   // (ThreadWall::MinDistanceToWall); 0 otherwise.
@@ -552,11 +550,7 @@ class ThreadTracer::Path {
     double scale = (1.0 - fF) * static_cast<double>(K) / (sm.sum * forced_exits_);
     if (lim > 0) {
       // w_k = a_k rf_k e^{-sigma_t,k t} scale <= max_k(a_k rf_k) e^{-sigma_t,min t} scale.
-      const double bound = sm.max * std::exp(-t_.sigma_t_min_ * ft) * scale;
-      if (bound < lim) {
-        if (!(bound > 0) || rng.Uniform() * lim >= bound) return;
-        lim = bound;
-      }
+      if (!Survives(rng, sm.max * std::exp(-t_.sigma_t_min_ * ft) * scale, &lim)) return;
       if (lim < forced_roulette_) scale *= forced_roulette_ / lim;
     }
     Vec3 fwo;

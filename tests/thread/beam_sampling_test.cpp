@@ -40,16 +40,10 @@ TEST(ThreadBeamSampling, ImportanceSamplingAgreesWithPlainSampling) {
   ASSERT_GT(z.n, 100);
   EXPECT_LT(z.mean_z2, 1 + 5 * std::sqrt(2.0 / z.n)) << z.ToString();
   EXPECT_LE(z.over3, std::max(3, z.n / 100)) << z.ToString();
-  ASSERT_EQ(is->fractions.size(), plain->fractions.size());
+  testing::ExpectFractionsAgree(*is, *plain);
   for (size_t i = 0; i < plain->fractions.size(); ++i) {
     const FractionRow &a = is->fractions[i], &b = plain->fractions[i];
     EXPECT_NEAR(a.reflected + a.transmitted + a.absorbed, 1.0, 1e-12);
-    EXPECT_LT(std::abs(a.reflected - b.reflected), 4 * std::hypot(a.reflected_se, b.reflected_se))
-        << a.alpha_lo_deg << " " << a.wavelength_nm;
-    EXPECT_LT(std::abs(a.transmitted - b.transmitted), 4 * std::hypot(a.transmitted_se, b.transmitted_se))
-        << a.alpha_lo_deg << " " << a.wavelength_nm;
-    EXPECT_LT(std::abs(a.absorbed - b.absorbed), 4 * std::hypot(a.absorbed_se, b.absorbed_se))
-        << a.alpha_lo_deg << " " << a.wavelength_nm;
     EXPECT_LT(std::abs(a.reflected_specular - b.reflected_specular), 0.01) << a.alpha_lo_deg;
   }
   // The cross-section (reciprocity quantity) too, where its errors are small.

@@ -18,6 +18,7 @@ namespace weft::thread {
 namespace {
 
 using testing::Compare;
+using testing::ExpectFractionsAgree;
 using testing::HgBand;
 
 void ExpectAgreement(const testing::ZSummary& z, const std::string& what) {
@@ -91,20 +92,6 @@ ThreadJob ThreeBandJob() {
                      HgBand(650, 0.02, 0.001, 0.1)};
   job.grid = BrdfGrid::ThreadGrid(3, 12);
   return job;
-}
-
-// R, T and A of two independent runs per inclination and band, within 4 sigma.
-void ExpectFractionsAgree(const ThreadResult& x, const ThreadResult& y) {
-  ASSERT_EQ(x.fractions.size(), y.fractions.size());
-  for (size_t i = 0; i < x.fractions.size(); ++i) {
-    const FractionRow &a = x.fractions[i], &b = y.fractions[i];
-    EXPECT_LT(std::abs(a.reflected - b.reflected), 4 * std::hypot(a.reflected_se, b.reflected_se))
-        << a.alpha_lo_deg << " " << a.wavelength_nm;
-    EXPECT_LT(std::abs(a.transmitted - b.transmitted), 4 * std::hypot(a.transmitted_se, b.transmitted_se))
-        << a.alpha_lo_deg << " " << a.wavelength_nm;
-    EXPECT_LT(std::abs(a.absorbed - b.absorbed), 4 * std::hypot(a.absorbed_se, b.absorbed_se))
-        << a.alpha_lo_deg << " " << a.wavelength_nm;
-  }
 }
 
 TEST(ThreadEstimators, SharedSpectralPathsAreUnbiased) {

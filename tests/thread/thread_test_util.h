@@ -6,6 +6,8 @@
 #include <string>
 #include <vector>
 
+#include <gtest/gtest.h>
+
 #include "core/medium/phase.h"
 #include "core/thread/thread_job.h"
 
@@ -57,6 +59,20 @@ inline ZSummary Compare(const std::vector<double>& a, const std::vector<double>&
   }
   z.mean_z2 = z.n ? acc / z.n : 0;
   return z;
+}
+
+// R, T and A of two independent runs per inclination and band, within 4 sigma.
+inline void ExpectFractionsAgree(const ThreadResult& x, const ThreadResult& y) {
+  ASSERT_EQ(x.fractions.size(), y.fractions.size());
+  for (size_t i = 0; i < x.fractions.size(); ++i) {
+    const FractionRow &a = x.fractions[i], &b = y.fractions[i];
+    EXPECT_LT(std::abs(a.reflected - b.reflected), 4 * std::hypot(a.reflected_se, b.reflected_se))
+        << a.alpha_lo_deg << " " << a.wavelength_nm;
+    EXPECT_LT(std::abs(a.transmitted - b.transmitted), 4 * std::hypot(a.transmitted_se, b.transmitted_se))
+        << a.alpha_lo_deg << " " << a.wavelength_nm;
+    EXPECT_LT(std::abs(a.absorbed - b.absorbed), 4 * std::hypot(a.absorbed_se, b.absorbed_se))
+        << a.alpha_lo_deg << " " << a.wavelength_nm;
+  }
 }
 
 }  // namespace weft::thread::testing
