@@ -4,9 +4,10 @@
 // theta_in, theta_out and band: each row's share of the error^2 numerator and of the energy.
 //
 //   cotton_breakdown [--photons N] [--threads T] [--forced M] [--spec FILE] [--no-fold] [--weights]
-//                    [--tally-roulette T] [--plain] [--seed S] [--pilot P]
+//                    [--tally-roulette T] [--plain] [--seed S] [--pilot P] [--iid]
 // --plain: the beam estimator's plain sampling (ThreadJob::beam_importance = false), for before/after.
 // --pilot P: ThreadJob::hero_pilot (photons of the hero-weight pilot; 0: uniform heroes).
+// --iid: independent forced-exit directions (ThreadJob::forced_lattice = false) instead of the lattice.
 #include <chrono>
 #include <cmath>
 #include <cstdint>
@@ -93,7 +94,7 @@ int main(int argc, char** argv) {
   long long photons = 200000;
   int threads = 2, forced = -1;
   long long pilot = -1;
-  bool fold = true, weights = false, plain = false;
+  bool fold = true, weights = false, plain = false, iid = false;
   double roulette = -1;
   long long seed = -1;
   for (int i = 1; i < argc; ++i) {
@@ -112,6 +113,7 @@ int main(int argc, char** argv) {
     else if (!std::strcmp(argv[i], "--no-fold")) fold = false;
     else if (!std::strcmp(argv[i], "--weights")) weights = true;
     else if (!std::strcmp(argv[i], "--plain")) plain = true;
+    else if (!std::strcmp(argv[i], "--iid")) iid = true;
     else if (!std::strcmp(argv[i], "--seed")) seed = std::atoll(next());
     else if (!std::strcmp(argv[i], "--tally-roulette")) roulette = std::atof(next());
     else {
@@ -140,6 +142,7 @@ int main(int argc, char** argv) {
   if (seed >= 0) job.seed = static_cast<uint64_t>(seed);
   if (forced >= 0) job.forced_exits = forced;
   if (roulette >= 0) job.tally_roulette = roulette;
+  if (iid) job.forced_lattice = false;
   if (weights) {
     WeightHistogram(job, photons);
     return 0;
@@ -208,10 +211,10 @@ int main(int argc, char** argv) {
           }
         }
     }
-  std::printf("photons %llu  threads %d  hero_pilot %d  forced_exits %d  tally_roulette %g  fold %d  importance %d  wall %.1f s  "
+  std::printf("photons %llu  threads %d  hero_pilot %d  forced_exits %d  tally_roulette %g  lattice %d  fold %d  importance %d  wall %.1f s  "
               "cpu %.1f s\n",
               static_cast<unsigned long long>(r->photons_launched), threads, job.hero_pilot, job.forced_exits, job.tally_roulette,
-              fold ? 1 : 0, job.beam_importance ? 1 : 0, wall, cpu);
+              job.forced_lattice ? 1 : 0, fold ? 1 : 0, job.beam_importance ? 1 : 0, wall, cpu);
   std::printf("error volume %.4f  total %.4f  (recomputed %.4f)  cells*bands with f > 0: %zu of %zu\n",
               r->volume_error, r->total_error, std::sqrt(num / den), nonzero, r->volume.size());
   // FNV-1a of the volume table's and errors' bits: same hash = bit-identical tables (before/after

@@ -35,7 +35,7 @@ namespace weft::cli {
 namespace {
 
 constexpr const char* kName = "run";
-constexpr const char* kModelVersion = "weft 0.1.0 thread-engine 5";
+constexpr const char* kModelVersion = "weft 0.1.0 thread-engine 6";
 
 
 std::string SummaryJson(const thread::ThreadJob& job, const thread::ThreadResult& r, int threads) {

@@ -96,7 +96,7 @@ struct BrdfMetadata {
   std::string convention;              // frame/convention name, e.g. kThreadConvention
   std::string value_units = "1/sr";
   std::string job_spec_json;           // the full job spec, free JSON text (may be empty)
-  std::string model_version;           // e.g. "weft 0.1.0 thread-engine 5"
+  std::string model_version;           // e.g. "weft 0.1.0 thread-engine 6"
   // Photons launched per incident bin (ti * n_phi_in + pi); empty if not tracked.
   std::vector<uint64_t> photons_per_incident_bin;
   // Named error estimates, e.g. {"energy_weighted_rel_error": 0.027}. Keys: non-empty, no control

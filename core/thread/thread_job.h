@@ -119,6 +119,9 @@ struct ThreadJob {
   bool beam_importance = true;
   // kBeam: forced exits per collision (tracer.h; 0 = off, every photon tallies its one real exit).
   int forced_exits = 0;
+  // kBeam: a collision's forced-exit directions as a randomly shifted rank-1 lattice (stratified;
+  // forced_lattice.h, docs/thread.md "Forced exits"); false: independent draws (the earlier walk).
+  bool forced_lattice = true;
   // kBeam with kShared and several bands: the hero band's selection probabilities
   // (ThreadTracer::SetHeroWeights; docs/thread.md, "Hero selection"). Empty: set by a pilot run
   // of min(hero_pilot, photons / 16) photons (its outgoing energy per band e_k gives

@@ -50,6 +50,9 @@
 // what the forced exits estimate); exits after an internal reflection, and unscattered ones, are
 // tallied as before. Unbiased (every path class is estimated once), with M tallies per collision
 // instead of ~1 per photon. on_exit is then called many times per photon.
+// The M directions of a collision are the points of a randomly shifted rank-1 lattice in (phase
+// sample u, azimuth) (forced_lattice.h, SetForcedLattice; each point alone uniform, so the same
+// expectation), or independent draws with the lattice off.
 //
 // Forced-exit roulette (forced_roulette = tau > 0; 0, the default, is off): most forced exits
 // start far from the wall and carry almost nothing (cotton example: ~80 % of the records below
@@ -104,6 +107,7 @@
 #include "core/optics/fresnel.h"
 #include "core/thread/band_math.h"
 #include "core/thread/cylinder.h"
+#include "core/thread/forced_lattice.h"
 #include "core/thread/spectral_phase.h"
 #include "core/thread/thread_model.h"
 #include "core/transport/direction.h"
@@ -150,6 +154,11 @@ class ThreadTracer {
   Status SetHeroWeights(std::vector<double> pi);
   const std::vector<double>& hero_weights() const { return hero_pi_; }
 
+  // A collision's forced-exit directions as a shifted rank-1 lattice (forced_lattice.h; the
+  // default) or independent draws (false: bit for bit the engine before the lattice).
+  void SetForcedLattice(bool on) { forced_lattice_ = on; }
+  bool forced_lattice() const { return forced_lattice_; }
+
   // Traces a photon just refracted into the thread at wall point (px, py) with inward unit
   // direction d, carrying weight w0 (the Fresnel transmittance of the entry) in every band.
   // on_exit(psi, wo, w, order) is called at each tallied exit (at most once if forced_exits = 0,
@@ -193,6 +202,7 @@ class ThreadTracer {
   const ziggurat_internal::Tables* exp_tables_ = nullptr;
   // Non-uniform hero selection (empty: uniform): pi_k, their cumulative sums, 1 / (K pi_k).
   std::vector<double> hero_pi_, hero_cdf_, inv_k_pi_;
+  bool forced_lattice_ = true;
   size_t DrawHero(Rng& rng) const {
     if (hero_cdf_.empty()) return rng.UniformInt(static_cast<uint32_t>(sigma_t_.size()));
     const double u = rng.Uniform();
@@ -228,6 +238,7 @@ class ThreadTracer::Path {
         on_exit_(on_exit),
         forced_exits_(forced_exits),
         forced_roulette_(forced_roulette > 0 ? forced_roulette : 0.0),
+        lattice_g_(forced_exits > 1 && t.forced_lattice_ ? LatticeGenerator(forced_exits) : 0u),
         w0_(w0),
         hero_(K_ == 1 ? 0 : t.DrawHero(rng)),
         st_h_(t.sigma_t_[hero_]),
@@ -361,12 +372,30 @@ class ThreadTracer::Path {
     return true;
   }
 
-  // The random numbers of n forced directions, in the walk's order: u (the hero's phase sample)
-  // then the azimuth, per direction.
-  static void DrawForcedDirections(Rng& rng, int n, double* u, CosSin* phi) {
+  // The shift of a collision's forced-direction lattice (forced_lattice.h): two random numbers.
+  static LatticeShift DrawLatticeShift(Rng& rng) {
+    LatticeShift s;
+    s.u = rng.Uniform();
+    s.v = static_cast<uint32_t>(rng.NextU64() >> 32);
+    return s;
+  }
+
+  // Forced directions m..m+n-1 of the collision: u (the hero's phase sample) and the azimuth, the
+  // points of the shifted lattice (forced_lattice.h), or independent draws in the walk's order
+  // (u then the azimuth per direction) with the lattice off.
+  void DrawForcedDirections(Rng& rng, const LatticeShift& shift, int m, int n, double* u, CosSin* phi) const {
+    if (lattice_g_ == 0) {
+      for (int i = 0; i < n; ++i) {
+        u[i] = rng.Uniform();
+        phi[i] = SampleAzimuth(rng);
+      }
+      return;
+    }
+    const auto& az = AzimuthTables();
     for (int i = 0; i < n; ++i) {
-      u[i] = rng.Uniform();
-      phi[i] = SampleAzimuth(rng);
+      uint32_t bits;
+      LatticePoint(forced_exits_, lattice_g_, m + i, shift, &u[i], &bits);
+      phi[i] = AzimuthFromBits(bits, az);
     }
   }
 
@@ -378,10 +407,11 @@ class ThreadTracer::Path {
     double u[kBatch], mu[kBatch];
     CosSin phi[kBatch];
     SpectralPhaseTable::Rows rows[kBatch];
+    const LatticeShift shift = lattice_g_ ? DrawLatticeShift(rng) : LatticeShift{};
     for (int m = 0; m < forced_exits_; m += kBatch) {
       const int nb = std::min(kBatch, forced_exits_ - m);
       counters_->forced_directions += static_cast<uint64_t>(nb);
-      DrawForcedDirections(rng, nb, u, phi);
+      DrawForcedDirections(rng, shift, m, nb, u, phi);
       t_.phase_.SampleRowsBatch(hero_, u, static_cast<size_t>(nb), mu, rows);
       for (int i = 0; i < nb; ++i) {
         const Vec3 fd = RotateDirection(d, mu[i], phi[i].c, phi[i].s);
@@ -431,10 +461,11 @@ class ThreadTracer::Path {
       const double eta = 1.0 / geom.n_inside();
       tir_cos2 = (1.0 - eta * eta) * (1.0 - 1e-9);
     }
+    const LatticeShift shift = lattice_g_ ? DrawLatticeShift(rng) : LatticeShift{};
     for (int m = 0; m < forced_exits_; m += kBatch) {
       const int nb = std::min(kBatch, forced_exits_ - m);
       counters_->forced_directions += static_cast<uint64_t>(nb);
-      DrawForcedDirections(rng, nb, u, phi);
+      DrawForcedDirections(rng, shift, m, nb, u, phi);
       t_.phase_.SampleBatch(hero_, u, static_cast<size_t>(nb), mu, lo);
       int nk = 0;
       for (int i = 0; i < nb; ++i) {
@@ -573,6 +604,7 @@ class ThreadTracer::Path {
   OnExit& on_exit_;
   const int forced_exits_;
   const double forced_roulette_;
+  const uint32_t lattice_g_;  // the forced directions' lattice generator; 0: independent draws
   const double w0_;
   const size_t hero_;
   const double st_h_, inv_st_h_;

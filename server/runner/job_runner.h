@@ -148,7 +148,8 @@ StatusOr<JobOutputs> RunJobInProcess(const PreparedJob& job, int threads = 1);
 // collision-level forced-exit roulette (one draw per collision before its forced directions) and
 // the beam estimator's polar inclination window (other samples, same expectation). thread-engine 5:
 // the hero band picked with the pilot's probabilities and the forced-exit bound before Fresnel
-// (other samples, same expectation).
-inline constexpr char kServiceModelVersion[] = "weft 0.1.0 thread-engine 5; weftd tasks 1";
+// (other samples, same expectation). thread-engine 6: a collision's forced-exit directions as a
+// shifted lattice (ThreadJob::forced_lattice; other samples, same expectation).
+inline constexpr char kServiceModelVersion[] = "weft 0.1.0 thread-engine 6; weftd tasks 1";
 
 }  // namespace weft::server

@@ -88,6 +88,7 @@ void EncodeEngine(CanonicalEncoder& e, const thread::ThreadJob& j) {
       .Int("vsf_psi_bins", j.vsf_psi_bins).Int("loop_subsamples", j.loop_subsamples)
       .Bool("fold_symmetries", j.fold_symmetries)
       .Int("forced_exits", j.forced_exits)
+      .Bool("forced_lattice", j.forced_lattice)
       .Int("hero_pilot", j.hero_pilot)
       .Int("hero_weights", static_cast<int64_t>(j.hero_weights.size()));
   for (double w : j.hero_weights) e.Double("hero_weight", w);
