@@ -56,6 +56,7 @@ class ThreadWall {
  public:
   ThreadWall(double radius, double n_inside) : r_(radius), n_in_(n_inside) {}
   double n_inside() const { return n_in_; }
+  double radius() const { return r_; }
   BoundaryHit Exit(const Vec3& p, const Vec3& d) const { return ExitAt(p, d, DistanceToWall(p.x, p.y, d, r_)); }
   // Exit with its distance t = DistanceToWall(p, d) already known (ExitDistanceAndCosine's).
   BoundaryHit ExitAt(const Vec3& p, const Vec3& d, double t) const {

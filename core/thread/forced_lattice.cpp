@@ -37,4 +37,20 @@ uint32_t LatticeGenerator(int m) {
   return (m >= 1 && m <= kMaxLatticePoints) ? table[m] : 0u;
 }
 
+const LatticeOffsets& LatticeOffsetsFor(int m) {
+  static const std::array<LatticeOffsets, kMaxLatticePoints + 1> tables = [] {
+    std::array<LatticeOffsets, kMaxLatticePoints + 1> t{};
+    for (int n = 1; n <= kMaxLatticePoints; ++n) {
+      const uint32_t g = LatticeGenerator(n);
+      for (int i = 0; i < n; ++i) {
+        double u;
+        LatticePoint(n, g, i, LatticeShift{0.0, 0u}, &u, &t[n].phi[i]);
+        t[n].u[i] = static_cast<double>(i) / static_cast<double>(n);
+      }
+    }
+    return t;
+  }();
+  return tables[static_cast<size_t>(std::clamp(m, 1, kMaxLatticePoints))];
+}
+
 }  // namespace weft::thread

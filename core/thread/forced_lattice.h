@@ -48,4 +48,20 @@ inline void LatticePoint(int m, uint32_t g, int i, const LatticeShift& s, double
   *phi_bits = static_cast<uint32_t>(((j << 32) + static_cast<uint64_t>(m) - 1) / static_cast<uint64_t>(m)) + s.v;
 }
 
+// LatticePoint's two divisions (i / M in double, and ceil(j 2^32 / M) with j = i g mod M in 64-bit
+// integers) depend on (M, i) alone: tabulated once per M (with g = LatticeGenerator(M)), so that a
+// collision's points cost an addition each. LatticePointAt(LatticeOffsetsFor(m), i, s, ...) equals
+// LatticePoint(m, LatticeGenerator(m), i, s, ...) bit for bit (the table holds the same quotients).
+struct LatticeOffsets {
+  double u[kMaxLatticePoints];      // i / M
+  uint32_t phi[kMaxLatticePoints];  // ceil((i g mod M) 2^32 / M)
+};
+// The table for 1 <= m <= kMaxLatticePoints (built once for every m, then read).
+const LatticeOffsets& LatticeOffsetsFor(int m);
+inline void LatticePointAt(const LatticeOffsets& o, int i, const LatticeShift& s, double* u, uint32_t* phi_bits) {
+  const double x = o.u[i] + s.u;
+  *u = x >= 1.0 ? x - 1.0 : x;
+  *phi_bits = o.phi[i] + s.v;
+}
+
 }  // namespace weft::thread

@@ -4,8 +4,66 @@
 #include <cmath>
 
 #include "core/base/math.h"
+#include "core/thread/vec4.h"
 
 namespace weft::thread {
+namespace {
+
+using vec4::Load4;
+using vec4::M4;
+using vec4::Splat4;
+using vec4::SqrtSse2;
+using vec4::V4;
+#if defined(__x86_64__)
+using vec4::SqrtAvx2;
+#endif
+
+// SampleAt's solve within the sampled intervals (see there), 4 samples per vector: the same
+// operations lane by lane, both branches computed and the scalar code's choice selected.
+// In: u and the interval's node fields (cdf c0, cdf_next c1, v, a, dm, mu), n4 a multiple of 4.
+#define WEFT_SOLVE_IN_INTERVALS(TARGET, NAME, SQRT)                                                \
+  TARGET void NAME##SolveInIntervals(const double* u, const double* c0, const double* c1,         \
+                                     const double* v0, const double* a, const double* dm,          \
+                                     const double* m0, double* mu, size_t n4) {                    \
+    const V4 zero = Splat4(0.0), one = Splat4(1.0), mone = Splat4(-1.0);                          \
+    for (size_t i = 0; i < n4; i += 4) {                                                          \
+      const V4 vc0 = Load4(c0 + i), vc1 = Load4(c1 + i), vv0 = Load4(v0 + i), va = Load4(a + i);  \
+      const V4 vdm = Load4(dm + i), vm0 = Load4(m0 + i);                                          \
+      const V4 target = (Load4(u + i) - vc0) / Splat4(kTwoPi);                                    \
+      /* std::abs(a) dm < 1e-12 std::max(v0, 1e-300): the linear case */                         \
+      const V4 absa = va < zero ? -va : va;                                                       \
+      const V4 floor = vv0 < Splat4(1e-300) ? Splat4(1e-300) : vv0;                               \
+      const M4 lin = absa * vdm < Splat4(1e-12) * floor;                                          \
+      const V4 s_lin = target / vv0;                                                              \
+      /* disc = std::max(0.0, v0 v0 + 4 a target); s = 2 target / (v0 + sqrt(disc)) */           \
+      const V4 x = vv0 * vv0 + Splat4(4.0) * va * target;                                         \
+      const V4 disc = zero < x ? x : zero;                                                        \
+      const V4 s_q = (Splat4(2.0) * target) / (vv0 + SQRT(disc));                                 \
+      V4 s = lin ? s_lin : s_q;                                                                   \
+      s = s < zero ? zero : (s > vdm ? vdm : s);       /* Clamp(s, 0, dm) */                      \
+      V4 r = vm0 + s;                                                                             \
+      r = r < mone ? mone : (r > one ? one : r);       /* Clamp(., -1, 1) */                      \
+      vec4::Store4(mu + i, vc1 > vc0 ? r : vm0);       /* !(c1 > c0): the node's mu */             \
+    }                                                                                             \
+  }
+
+WEFT_SOLVE_IN_INTERVALS(, Portable, SqrtSse2)
+#if defined(__x86_64__)
+WEFT_SOLVE_IN_INTERVALS([[gnu::target("avx2")]], Avx2, SqrtAvx2)
+#endif
+#undef WEFT_SOLVE_IN_INTERVALS
+
+using SolveKernel = void (*)(const double*, const double*, const double*, const double*, const double*,
+                             const double*, const double*, double*, size_t);
+SolveKernel PickSolve() {
+#if defined(__x86_64__)
+  __builtin_cpu_init();
+  if (__builtin_cpu_supports("avx2")) return &Avx2SolveInIntervals;
+#endif
+  return &PortableSolveInIntervals;
+}
+
+}  // namespace
 
 StatusOr<SpectralPhaseTable> SpectralPhaseTable::Build(
     const std::vector<std::shared_ptr<const PhaseFunction>>& phases, int n_uniform) {
@@ -184,12 +242,49 @@ SpectralPhaseTable::Rows SpectralPhaseTable::RowsAt(size_t b, double mu, size_t 
 
 void SpectralPhaseTable::SampleBatch(size_t b, const double* u, size_t count, double* mu,
                                      uint32_t* lo) const {
-  for (size_t i = 0; i < count; ++i) PrefetchGuide(b, u[i]);
-  for (size_t i = 0; i < count; ++i) __builtin_prefetch(&snodes_[b * mus_.size() + GuessedNode(b, u[i])]);
-  for (size_t i = 0; i < count; ++i) {
-    size_t l;
-    mu[i] = SampleAt(b, u[i], &l);
-    lo[i] = static_cast<uint32_t>(l);
+  // SampleAt in three passes over up to 16 samples: the guide entries (prefetched, then the guessed
+  // nodes), the searches and the interval's node fields gathered, then the solve in vectors.
+  static const SolveKernel solve = PickSolve();
+  constexpr size_t kChunk = 16;
+  const size_t n = mus_.size();
+  const SampleNode* nodes = &snodes_[b * n];
+  const uint32_t* guide = &cdf_guide_[b * (kCdfGuide + 1)];
+  for (size_t at = 0; at < count; at += kChunk) {
+    const size_t m = std::min(kChunk, count - at), m4 = (m + 3) & ~size_t{3};
+    const double* uu = u + at;
+    uint32_t bin[kChunk];
+    for (size_t i = 0; i < m; ++i) {
+      bin[i] = static_cast<uint32_t>(GuideBin(uu[i]));
+      __builtin_prefetch(&guide[bin[i]]);
+    }
+    for (size_t i = 0; i < m; ++i) {
+      const uint32_t g = guide[bin[i]];
+      __builtin_prefetch(&nodes[g == 0 ? 0 : std::min<size_t>(g - 1, n - 2)]);
+    }
+    alignas(32) double us[kChunk], c0[kChunk], c1[kChunk], v0[kChunk], a[kChunk], dm[kChunk], m0[kChunk],
+        out[kChunk];
+    for (size_t i = 0; i < m; ++i) {
+      size_t l = static_cast<size_t>(
+          std::upper_bound(nodes + guide[bin[i]], nodes + guide[bin[i] + 1], uu[i],
+                           [](double x, const SampleNode& sn) { return x < sn.cdf; }) -
+          nodes);
+      l = l == 0 ? 0 : std::min(l - 1, n - 2);
+      lo[at + i] = static_cast<uint32_t>(l);
+      const SampleNode& sn = nodes[l];
+      us[i] = uu[i];
+      c0[i] = sn.cdf;
+      c1[i] = sn.cdf_next;
+      v0[i] = sn.v;
+      a[i] = sn.a;
+      dm[i] = sn.dm;
+      m0[i] = sn.mu;
+    }
+    for (size_t i = m; i < m4; ++i) {  // harmless padding
+      us[i] = c0[i] = a[i] = m0[i] = 0.0;
+      c1[i] = v0[i] = dm[i] = 1.0;
+    }
+    solve(us, c0, c1, v0, a, dm, m0, out, m4);
+    for (size_t i = 0; i < m; ++i) mu[at + i] = out[i];
   }
 }
 

@@ -61,7 +61,9 @@ class SpectralPhaseTable {
   // tracer's forced exits rouletted before their per-band work): mu[i] = Sample(b, u[i]) (the same
   // bits) and lo[i] its interval, with the guide and node reads prefetched but not the rows.
   // RowsAt(b, mu[i], lo[i]) then gives what SampleRows would have written (the same bits), and
-  // PrefetchRows(lo[i]) issues its reads ahead.
+  // PrefetchRows(lo[i]) issues its reads ahead. The searches are scalar; the solves of up to 16
+  // samples within their intervals run 4 per vector (vec4.h: AVX2 or the baseline, SampleAt's
+  // operations lane by lane, so the same bits).
   void SampleBatch(size_t b, const double* u, size_t count, double* mu, uint32_t* lo) const;
   Rows RowsAt(size_t b, double mu, size_t lo) const;
   void PrefetchRows(size_t lo) const {

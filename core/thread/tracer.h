@@ -83,6 +83,12 @@
 // uses the weights (R, T, A, the cross-section) then sees unbiased, slightly noisier values.
 // Tested: tests/thread/forced_roulette_test.cpp (exit tallies with and without, bin by bin and band
 // by band within Monte Carlo error; the bounds; A against the tallied absorption).
+// In the thread's own wall (ThreadWall) a batch's per-direction work up to the first bound runs in
+// vectors (forced_batch.h: the rotation in the frame of d built once per collision, the wall
+// distance, the incidence cosine and TIR test, e^{-sigma_t,min t} by band_math's exp), then the
+// roulette decisions one by one in the walk's order; std::exp is evaluated only where the vector
+// exp cannot decide with a wide margin and for survivors (SurvivesExp), so the bits are those of
+// the scalar loop (tests/thread/forced_batch_test.cpp).
 //
 // Per-band arithmetic: the loops over the K bands (segment ratios with an exp per band, absorption
 // tally, phase ratios, forced-exit weights) run in band_math.h's kernels, 4 bands per vector with
@@ -107,6 +113,7 @@
 #include "core/optics/fresnel.h"
 #include "core/thread/band_math.h"
 #include "core/thread/cylinder.h"
+#include "core/thread/forced_batch.h"
 #include "core/thread/forced_lattice.h"
 #include "core/thread/spectral_phase.h"
 #include "core/thread/thread_model.h"
@@ -238,7 +245,7 @@ class ThreadTracer::Path {
         on_exit_(on_exit),
         forced_exits_(forced_exits),
         forced_roulette_(forced_roulette > 0 ? forced_roulette : 0.0),
-        lattice_g_(forced_exits > 1 && t.forced_lattice_ ? LatticeGenerator(forced_exits) : 0u),
+        lattice_(forced_exits > 1 && t.forced_lattice_ ? &LatticeOffsetsFor(forced_exits) : nullptr),
         w0_(w0),
         hero_(K_ == 1 ? 0 : t.DrawHero(rng)),
         st_h_(t.sigma_t_[hero_]),
@@ -380,22 +387,28 @@ class ThreadTracer::Path {
     return s;
   }
 
-  // Forced directions m..m+n-1 of the collision: u (the hero's phase sample) and the azimuth, the
-  // points of the shifted lattice (forced_lattice.h), or independent draws in the walk's order
-  // (u then the azimuth per direction) with the lattice off.
-  void DrawForcedDirections(Rng& rng, const LatticeShift& shift, int m, int n, double* u, CosSin* phi) const {
-    if (lattice_g_ == 0) {
+  // Forced directions m..m+n-1 of the collision: u (the hero's phase sample) and the azimuth
+  // (pc, ps) = (cos, sin), the points of the shifted lattice (forced_lattice.h, its tabulated
+  // offsets), or independent draws in the walk's order (u then the azimuth per direction) with
+  // the lattice off.
+  void DrawForcedDirections(Rng& rng, const LatticeShift& shift, int m, int n, double* u, double* pc,
+                            double* ps) const {
+    if (lattice_ == nullptr) {
       for (int i = 0; i < n; ++i) {
         u[i] = rng.Uniform();
-        phi[i] = SampleAzimuth(rng);
+        const CosSin phi = SampleAzimuth(rng);
+        pc[i] = phi.c;
+        ps[i] = phi.s;
       }
       return;
     }
     const auto& az = AzimuthTables();
     for (int i = 0; i < n; ++i) {
       uint32_t bits;
-      LatticePoint(forced_exits_, lattice_g_, m + i, shift, &u[i], &bits);
-      phi[i] = AzimuthFromBits(bits, az);
+      LatticePointAt(*lattice_, m + i, shift, &u[i], &bits);
+      const CosSin phi = AzimuthFromBits(bits, az);
+      pc[i] = phi.c;
+      ps[i] = phi.s;
     }
   }
 
@@ -404,17 +417,17 @@ class ThreadTracer::Path {
   // followed straight to the wall and its refracted part tallied (file comment).
   template <class G>
   void ForcedExits(const G& geom, const Vec3& p, const Vec3& d, Rng& rng) {
-    double u[kBatch], mu[kBatch];
-    CosSin phi[kBatch];
+    double u[kBatch], mu[kBatch], pc[kBatch], ps[kBatch];
     SpectralPhaseTable::Rows rows[kBatch];
-    const LatticeShift shift = lattice_g_ ? DrawLatticeShift(rng) : LatticeShift{};
+    const LatticeShift shift = lattice_ ? DrawLatticeShift(rng) : LatticeShift{};
+    const RotationFrame frame = FrameAround(d);
     for (int m = 0; m < forced_exits_; m += kBatch) {
       const int nb = std::min(kBatch, forced_exits_ - m);
       counters_->forced_directions += static_cast<uint64_t>(nb);
-      DrawForcedDirections(rng, shift, m, nb, u, phi);
+      DrawForcedDirections(rng, shift, m, nb, u, pc, ps);
       t_.phase_.SampleRowsBatch(hero_, u, static_cast<size_t>(nb), mu, rows);
       for (int i = 0; i < nb; ++i) {
-        const Vec3 fd = RotateDirection(d, mu[i], phi[i].c, phi[i].s);
+        const Vec3 fd = RotateInFrame(frame, mu[i], pc[i], ps[i]);
         const BoundaryHit fhit = geom.Exit(p, fd);
         if (!std::isfinite(fhit.t)) continue;
         const double inv_eta = fhit.n_outside / geom.n_inside();
@@ -450,53 +463,67 @@ class ThreadTracer::Path {
       double inv_eta, F, lim;
       int i;
     };
-    double u[kBatch], mu[kBatch];
+    double u[kBatch], mu[kBatch], pc[kBatch], ps[kBatch];
     uint32_t lo[kBatch];
-    CosSin phi[kBatch];
     Kept kept[kBatch];
-    // cos^2 of the incidence below which the wall surely reflects totally (geometries with
-    // ExitDistanceAndCosine: one outside index); 1 - eta^2 is the exact limit.
-    double tir_cos2 = 0;
-    if constexpr (kCheapExitBound<G>) {
+    const LatticeShift shift = lattice_ ? DrawLatticeShift(rng) : LatticeShift{};
+    const RotationFrame frame = FrameAround(d);
+    // The thread's wall: the batch's directions, wall distances, TIR tests and first bounds in
+    // vectors (forced_batch.h); (the same bits as the scalar ExitDistanceAndCosine path).
+    [[maybe_unused]] ForcedBatch fb;
+    [[maybe_unused]] ForcedBatchWall fw{};
+    if constexpr (kBatchedWall<G>) {
+      // cos^2 of the incidence below which the wall surely reflects totally (one outside index);
+      // 1 - eta^2 is the exact limit.
       const double eta = 1.0 / geom.n_inside();
-      tir_cos2 = (1.0 - eta * eta) * (1.0 - 1e-9);
+      fw = {p.x, p.y, geom.radius(), (1.0 - eta * eta) * (1.0 - 1e-9), -t_.sigma_t_min_};
     }
-    const LatticeShift shift = lattice_g_ ? DrawLatticeShift(rng) : LatticeShift{};
     for (int m = 0; m < forced_exits_; m += kBatch) {
       const int nb = std::min(kBatch, forced_exits_ - m);
       counters_->forced_directions += static_cast<uint64_t>(nb);
-      DrawForcedDirections(rng, shift, m, nb, u, phi);
-      t_.phase_.SampleBatch(hero_, u, static_cast<size_t>(nb), mu, lo);
       int nk = 0;
-      for (int i = 0; i < nb; ++i) {
-        Kept& k = kept[nk];
-        k.fd = RotateDirection(d, mu[i], phi[i].c, phi[i].s);
-        k.lim = lim0;
-        if constexpr (kCheapExitBound<G>) {
+      if constexpr (kBatchedWall<G>) {
+        DrawForcedDirections(rng, shift, m, nb, u, fb.pc, fb.ps);
+        t_.phase_.SampleBatch(hero_, u, static_cast<size_t>(nb), fb.mu, lo);
+        ForcedBatchGeometry(frame, fw, nb, &fb);
+        for (int i = 0; i < nb; ++i) {
           // B1 in two steps: c e^{-sigma_t,min t} from the wall distance alone (a bound of B1, as
           // 1 - F <= 1), before the snapped hit, its normal and Fresnel; directions surely beyond
           // the critical angle (cos^2 below tir_cos2, a relative 1e-9 under the exact limit) leave
-          // nothing and are dropped at once. Then B1 = that times (1 - F) for the survivors.
-          double cos_inc;
-          const double t = geom.ExitDistanceAndCosine(p, k.fd, &cos_inc);
-          if (!std::isfinite(t) || cos_inc * cos_inc < tir_cos2) continue;
-          const double b1a = c * std::exp(-t_.sigma_t_min_ * t);
-          if (!Survives(rng, b1a, &k.lim)) continue;
-          k.hit = geom.ExitAt(p, k.fd, t);
+          // nothing and are dropped at once (fb.ok). Then B1 = that times (1 - F) for the
+          // survivors. SurvivesExp decides the first step as RouletteSurvives on the exact bound.
+          if (!fb.ok[i]) continue;
+          Kept& k = kept[nk];
+          k.lim = lim0;
+          double b1a;
+          if (!SurvivesExp(rng, c, fb.x[i], fb.e[i], &k.lim, &b1a)) continue;
+          k.fd = Vec3(fb.dx[i], fb.dy[i], fb.dz[i]);
+          k.hit = geom.ExitAt(p, k.fd, fb.t[i]);
           k.inv_eta = k.hit.n_outside / geom.n_inside();
           k.F = FresnelDielectric(std::abs(Dot(k.fd, k.hit.n)), k.inv_eta);
           if (k.F >= 1.0 || !Survives(rng, b1a * (1.0 - k.F), &k.lim)) continue;
-        } else {
+          k.i = i;
+          mu[i] = fb.mu[i];
+          t_.phase_.PrefetchRows(lo[i]);
+          ++nk;
+        }
+      } else {
+        DrawForcedDirections(rng, shift, m, nb, u, pc, ps);
+        t_.phase_.SampleBatch(hero_, u, static_cast<size_t>(nb), mu, lo);
+        for (int i = 0; i < nb; ++i) {
+          Kept& k = kept[nk];
+          k.fd = RotateInFrame(frame, mu[i], pc[i], ps[i]);
+          k.lim = lim0;
           k.hit = geom.Exit(p, k.fd);
           if (!std::isfinite(k.hit.t)) continue;
           k.inv_eta = k.hit.n_outside / geom.n_inside();
           k.F = FresnelDielectric(std::abs(Dot(k.fd, k.hit.n)), k.inv_eta);
           if (k.F >= 1.0) continue;
           if (!Survives(rng, c * (1.0 - k.F) * std::exp(-t_.sigma_t_min_ * k.hit.t), &k.lim)) continue;
+          k.i = i;
+          t_.phase_.PrefetchRows(lo[i]);
+          ++nk;
         }
-        k.i = i;
-        t_.phase_.PrefetchRows(lo[i]);
-        ++nk;
       }
       for (int j = 0; j < nk; ++j) {
         const Kept& k = kept[j];
@@ -529,23 +556,13 @@ class ThreadTracer::Path {
     return c * (1.0 + 1e-9) * static_cast<double>(K) / static_cast<double>(forced_exits_);
   }
 
-  // One stage of the forced-exit roulette chain (file comment): a bound below the limit so far
-  // survives with probability bound / *lim and lowers the limit to it (a bound that is not below,
-  // NaN included, passes untouched and draws nothing). false: dropped.
-  static bool Survives(Rng& rng, double bound, double* lim) {
-    if (!(bound < *lim)) return true;
-    if (!(bound > 0) || rng.Uniform() * *lim >= bound) return false;
-    *lim = bound;
-    return true;
-  }
+  // One stage of the forced-exit roulette chain (file comment; forced_batch.h).
+  static bool Survives(Rng& rng, double bound, double* lim) { return RouletteSurvives(rng, bound, lim); }
 
-  // Geometries whose exit distance and incidence cosine come cheaper than Exit (ThreadWall), and
-  // whose Exit can reuse that distance.
+  // The geometry whose forced directions go through forced_batch.h's vector kernel: the thread's
+  // own wall (the cylinder of radius R about z, one outside index).
   template <class G>
-  static constexpr bool kCheapExitBound = requires(const G& g, const Vec3& q, double* c) {
-    g.ExitDistanceAndCosine(q, q, c);
-    g.ExitAt(q, q, 0.0);
-  };
+  static constexpr bool kBatchedWall = std::is_same_v<G, ThreadWall>;
 
   // A lower bound on the distance from p to the wall along any direction, if the geometry has one
   // (ThreadWall::MinDistanceToWall); 0 otherwise.
@@ -604,7 +621,7 @@ class ThreadTracer::Path {
   OnExit& on_exit_;
   const int forced_exits_;
   const double forced_roulette_;
-  const uint32_t lattice_g_;  // the forced directions' lattice generator; 0: independent draws
+  const LatticeOffsets* const lattice_;  // the forced directions' lattice; null: independent draws
   const double w0_;
   const size_t hero_;
   const double st_h_, inv_st_h_;

@@ -98,4 +98,26 @@ inline Vec3 RotateDirection(const Vec3& d, double mu, double cos_phi, double sin
           s.z * cs + t.z * ss + d.z * mu};
 }
 
+// RotateDirection split in two for callers that turn one d many times (the thread engine's forced
+// exits: up to 64 directions per collision): the frame around d built once, then the rotation in
+// it. The same operations in the same order, so RotateInFrame(FrameAround(d), mu, c, s) equals
+// RotateDirection(d, mu, c, s) bit for bit (tests/thread/forced_batch_test.cpp).
+struct RotationFrame {
+  Vec3 s, t, d;  // s, t: the frame's axes orthogonal to d
+};
+
+inline RotationFrame FrameAround(const Vec3& d) {
+  const double sign = std::copysign(1.0, d.z);
+  const double a = -1.0 / (sign + d.z);
+  const double b = d.x * d.y * a;
+  return {{1.0 + sign * d.x * d.x * a, sign * b, -sign * d.x}, {b, sign + d.y * d.y * a, -d.y}, d};
+}
+
+inline Vec3 RotateInFrame(const RotationFrame& f, double mu, double cos_phi, double sin_phi) {
+  const double sin_theta = SafeSqrt(1.0 - mu * mu);
+  const double cs = sin_theta * cos_phi, ss = sin_theta * sin_phi;
+  return {f.s.x * cs + f.t.x * ss + f.d.x * mu, f.s.y * cs + f.t.y * ss + f.d.y * mu,
+          f.s.z * cs + f.t.z * ss + f.d.z * mu};
+}
+
 }  // namespace weft

@@ -9,5 +9,5 @@ if(TARGET weft_transport)
   weft_test(thread_slab_validation_test SOURCES slab_validation_test.cpp LIBS weft_thread weft_transport
             LABELS slow)
 endif()
-weft_test(thread_band_math_test SOURCES band_math_test.cpp forced_roulette_test.cpp forced_lattice_test.cpp
+weft_test(thread_band_math_test SOURCES band_math_test.cpp forced_roulette_test.cpp forced_lattice_test.cpp forced_batch_test.cpp
           LIBS weft_thread)

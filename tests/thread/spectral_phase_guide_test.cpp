@@ -92,8 +92,19 @@ TEST(SpectralPhaseGuide, SampleBatchAndRowsAtGiveSampleRowsBitForBit) {
   // The tracer's rouletted forced exits sample first (SampleBatch: mu and its interval) and read
   // the rows only for survivors (RowsAt): the same mu and rows as SampleRows, bit for bit, for
   // batches of every size up to 16 (at and around the guide points and at random u).
+  // Also every branch of the solve (done 4 per vector in SampleBatch): isotropic (the linear
+  // case), and a density that vanishes on mu in (-0.6, -0.5) and in (0.2, 0.3) (intervals of zero
+  // probability, whose cdf does not increase, and the quadratic at both slopes' signs).
+  struct Gappy final : PhaseFunction {
+    double Eval(double mu) const override { return (mu > -0.6 && mu < -0.5) || (mu > 0.2 && mu < 0.3) ? 0.0 : 1.0 + mu * mu; }
+    double SampleCosTheta(double) const override { return 0.0; }
+    double MeanCosine() const override { return 0.0; }
+    std::string ToString() const override { return "Gappy"; }
+  };
   std::vector<std::shared_ptr<const PhaseFunction>> phases = {std::make_shared<HenyeyGreensteinPhase>(0.95),
-                                                             std::make_shared<HenyeyGreensteinPhase>(-0.2)};
+                                                             std::make_shared<HenyeyGreensteinPhase>(-0.2),
+                                                             std::make_shared<IsotropicPhase>(),
+                                                             std::make_shared<Gappy>()};
   auto t = SpectralPhaseTable::Build(phases);
   ASSERT_TRUE(t.ok());
   std::vector<double> us;
