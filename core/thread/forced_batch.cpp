@@ -17,6 +17,9 @@ using vec4::V4;
 using vec4::SqrtAvx2;
 #endif
 
+constexpr vec4::Const4 kZero = vec4::Constant4(0.0), kOne = vec4::Constant4(1.0),
+                      kInf = vec4::Constant4(HUGE_VAL);
+
 // The kernel (forced_batch.h), compiled for the baseline and for AVX2. The comments give the
 // scalar expression each line reproduces (direction.h's RotateInFrame, cylinder.h's
 // DistanceToWall and ThreadWall::ExitDistanceAndCosine, tracer.h's tests).
@@ -31,7 +34,7 @@ using vec4::SqrtAvx2;
     }                                                                                              \
     /* DistanceToWall's c = min(|q|^2 - R^2, 0), and -c. */                                        \
     const double c = std::min(w.qx * w.qx + w.qy * w.qy - w.radius * w.radius, 0.0);               \
-    const V4 zero = Splat4(0.0), one = Splat4(1.0), inf = Splat4(HUGE_VAL);                        \
+    const V4 zero = kZero(), one = kOne(), inf = kInf();                                          \
     const V4 vc = Splat4(c), vnc = Splat4(-c), qx = Splat4(w.qx), qy = Splat4(w.qy);               \
     const V4 rad = Splat4(w.radius), tir = Splat4(w.tir_cos2), nsig = Splat4(w.neg_sigma_min);     \
     const V4 sx = Splat4(f.s.x), sy = Splat4(f.s.y), sz = Splat4(f.s.z);                           \

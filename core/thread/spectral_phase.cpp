@@ -11,7 +11,6 @@ namespace {
 
 using vec4::Load4;
 using vec4::M4;
-using vec4::Splat4;
 using vec4::SqrtSse2;
 using vec4::V4;
 #if defined(__x86_64__)
@@ -21,24 +20,29 @@ using vec4::SqrtAvx2;
 // SampleAt's solve within the sampled intervals (see there), 4 samples per vector: the same
 // operations lane by lane, both branches computed and the scalar code's choice selected.
 // In: u and the interval's node fields (cdf c0, cdf_next c1, v, a, dm, mu), n4 a multiple of 4.
+constexpr vec4::Const4 kZero = vec4::Constant4(0.0), kOne = vec4::Constant4(1.0),
+                      kMinusOne = vec4::Constant4(-1.0), kTwoPi4 = vec4::Constant4(kTwoPi),
+                      kTiny = vec4::Constant4(1e-300), kLinear = vec4::Constant4(1e-12),
+                      kFour = vec4::Constant4(4.0), kTwo = vec4::Constant4(2.0);
+
 #define WEFT_SOLVE_IN_INTERVALS(TARGET, NAME, SQRT)                                                \
   TARGET void NAME##SolveInIntervals(const double* u, const double* c0, const double* c1,         \
                                      const double* v0, const double* a, const double* dm,          \
                                      const double* m0, double* mu, size_t n4) {                    \
-    const V4 zero = Splat4(0.0), one = Splat4(1.0), mone = Splat4(-1.0);                          \
+    const V4 zero = kZero(), one = kOne(), mone = kMinusOne();                                    \
     for (size_t i = 0; i < n4; i += 4) {                                                          \
       const V4 vc0 = Load4(c0 + i), vc1 = Load4(c1 + i), vv0 = Load4(v0 + i), va = Load4(a + i);  \
       const V4 vdm = Load4(dm + i), vm0 = Load4(m0 + i);                                          \
-      const V4 target = (Load4(u + i) - vc0) / Splat4(kTwoPi);                                    \
+      const V4 target = (Load4(u + i) - vc0) / kTwoPi4();                                    \
       /* std::abs(a) dm < 1e-12 std::max(v0, 1e-300): the linear case */                         \
       const V4 absa = va < zero ? -va : va;                                                       \
-      const V4 floor = vv0 < Splat4(1e-300) ? Splat4(1e-300) : vv0;                               \
-      const M4 lin = absa * vdm < Splat4(1e-12) * floor;                                          \
+      const V4 floor = vv0 < kTiny() ? kTiny() : vv0;                               \
+      const M4 lin = absa * vdm < kLinear() * floor;                                          \
       const V4 s_lin = target / vv0;                                                              \
       /* disc = std::max(0.0, v0 v0 + 4 a target); s = 2 target / (v0 + sqrt(disc)) */           \
-      const V4 x = vv0 * vv0 + Splat4(4.0) * va * target;                                         \
+      const V4 x = vv0 * vv0 + kFour() * va * target;                                         \
       const V4 disc = zero < x ? x : zero;                                                        \
-      const V4 s_q = (Splat4(2.0) * target) / (vv0 + SQRT(disc));                                 \
+      const V4 s_q = (kTwo() * target) / (vv0 + SQRT(disc));                                 \
       V4 s = lin ? s_lin : s_q;                                                                   \
       s = s < zero ? zero : (s > vdm ? vdm : s);       /* Clamp(s, 0, dm) */                      \
       V4 r = vm0 + s;                                                                             \

@@ -31,6 +31,13 @@ typedef int64_t M4 __attribute__((vector_size(32)));  // comparison results: all
 [[gnu::always_inline]] inline void Store4(double* p, const V4& v) { std::memcpy(p, &v, sizeof(v)); }
 [[gnu::always_inline]] inline void Store4(int64_t* p, const M4& v) { std::memcpy(p, &v, sizeof(v)); }
 [[gnu::always_inline]] inline V4 Splat4(double x) { return V4{x, x, x, x}; }
+// A constant vector, loaded from memory: valgrind 3.19 cannot run some of the register moves GCC
+// uses to build vector constants in registers (band_math.cpp has the same workaround).
+struct alignas(32) Const4 {
+  double v[4];
+  [[gnu::always_inline]] V4 operator()() const { return Load4(v); }
+};
+[[gnu::always_inline]] constexpr Const4 Constant4(double x) { return {{x, x, x, x}}; }
 
 // Lane-wise sqrt (correctly rounded, as std::sqrt): one AVX instruction, or two SSE2 ones.
 #if defined(__x86_64__)
