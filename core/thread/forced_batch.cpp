@@ -2,6 +2,7 @@
 
 #include <algorithm>
 
+#include "core/base/math.h"
 #include "core/thread/band_math.h"
 #include "core/thread/vec4.h"
 
@@ -19,18 +20,57 @@ using vec4::SqrtAvx2;
 
 constexpr vec4::Const4 kZero = vec4::Constant4(0.0), kOne = vec4::Constant4(1.0),
                       kInf = vec4::Constant4(HUGE_VAL);
+// AzimuthFromBits's constants (direction.h): the same expressions, so the same values.
+constexpr vec4::Const4 kAzScale = vec4::Constant4(kTwoPi * 0x1.0p-32), kS3 = vec4::Constant4(-1.0 / 6),
+                      kS5 = vec4::Constant4(1.0 / 120), kS7 = vec4::Constant4(-1.0 / 5040),
+                      kC2 = vec4::Constant4(-0.5), kC4 = vec4::Constant4(1.0 / 24),
+                      kC6 = vec4::Constant4(-1.0 / 720);
+constexpr int kAzShift = 32 - direction_internal::kAzimuthSectorBits;
+
+// (cos, sin) of the azimuths of lanes i..i+3 from their offsets r from the sector centres and the
+// centres' (c0, s0): AzimuthFromBits's operations (direction.h), lane by lane.
+[[gnu::always_inline]] inline void AzimuthLanes(const double* r, const double* c0, const double* s0,
+                                                V4* pc, V4* ps) {
+  const V4 th = Load4(r) * kAzScale();
+  const V4 t2 = th * th;
+  const V4 sn = th + th * t2 * (kS3() + t2 * (kS5() + t2 * kS7()));
+  const V4 cs = kOne() + t2 * (kC2() + t2 * (kC4() + t2 * kC6()));
+  const V4 vc0 = Load4(c0), vs0 = Load4(s0);
+  *pc = vc0 * cs - vs0 * sn;
+  *ps = vs0 * cs + vc0 * sn;
+}
 
 // The kernel (forced_batch.h), compiled for the baseline and for AVX2. The comments give the
 // scalar expression each line reproduces (direction.h's RotateInFrame, cylinder.h's
 // DistanceToWall and ThreadWall::ExitDistanceAndCosine, tracer.h's tests).
 #define WEFT_FORCED_BATCH_KERNEL(TARGET, NAME, SQRT)                                               \
   TARGET void NAME##ForcedBatchGeometry(const RotationFrame& f, const ForcedBatchWall& w, int n,  \
+                                        const direction_internal::AzimuthTable* az,                \
                                         ForcedBatch* b) {                                          \
     const int n4 = (n + 3) & ~3;                                                                   \
     for (int i = n; i < n4; ++i) {                                                                 \
       b->mu[i] = 0.0;                                                                              \
       b->pc[i] = 1.0;                                                                              \
       b->ps[i] = 0.0;                                                                              \
+    }                                                                                              \
+    if (az != nullptr) {                                                                           \
+      /* AzimuthFromBits: the sector's centre from the table, the offset r (exact), then the */    \
+      /* polynomials and the angle sum in vectors */                                              \
+      alignas(32) double r[kForcedBatch], c0[kForcedBatch], s0[kForcedBatch];                      \
+      for (int i = 0; i < n; ++i) {                                                                \
+        const uint32_t k = b->bits[i], j = k >> kAzShift;                                          \
+        r[i] = static_cast<double>(static_cast<int32_t>(k & ((1u << kAzShift) - 1u))) -            \
+               (static_cast<double>(1u << (kAzShift - 1)) - 0.5);                                  \
+        c0[i] = az->c[j];                                                                          \
+        s0[i] = az->s[j];                                                                          \
+      }                                                                                            \
+      for (int i = n; i < n4; ++i) r[i] = 0.0, c0[i] = 1.0, s0[i] = 0.0;                           \
+      for (int i = 0; i < n4; i += 4) {                                                            \
+        V4 pc, ps;                                                                                 \
+        AzimuthLanes(r + i, c0 + i, s0 + i, &pc, &ps);                                             \
+        vec4::Store4(b->pc + i, pc);                                                               \
+        vec4::Store4(b->ps + i, ps);                                                               \
+      }                                                                                            \
     }                                                                                              \
     /* DistanceToWall's c = min(|q|^2 - R^2, 0), and -c. */                                        \
     const double c = std::min(w.qx * w.qx + w.qy * w.qy - w.radius * w.radius, 0.0);               \
@@ -98,9 +138,10 @@ ForcedBatchKernel Avx2ForcedBatchKernel() {
 }
 }  // namespace internal
 
-void ForcedBatchGeometry(const RotationFrame& f, const ForcedBatchWall& w, int n, ForcedBatch* b) {
+void ForcedBatchGeometry(const RotationFrame& f, const ForcedBatchWall& w, int n,
+                         const direction_internal::AzimuthTable* az, ForcedBatch* b) {
   static const internal::ForcedBatchKernel best = Pick();
-  best(f, w, n, b);
+  best(f, w, n, az, b);
 }
 
 }  // namespace weft::thread

@@ -2,7 +2,8 @@
 // "Forced-exit roulette"), in structure-of-arrays form, 4 directions per vector.
 //
 // For the up to 16 directions of a batch (the hero's phase samples mu and the azimuths (c, s) of a
-// collision at q with incoming direction d): the direction RotateInFrame(FrameAround(d), mu, c, s)
+// collision at q with incoming direction d; or the azimuths' 32 bits, turned into (c, s) here as
+// AzimuthFromBits does, direction.h): the direction RotateInFrame(FrameAround(d), mu, c, s)
 // (direction.h; the frame built once per collision), its wall distance DistanceToWall (cylinder.h,
 // the same cancellation-free roots), the incidence cosine of ThreadWall::ExitDistanceAndCosine, the
 // test for surely total internal reflection, the exponent x = -sigma_t,min t of the first bound and
@@ -30,8 +31,9 @@ inline constexpr int kForcedBatch = 16;
 
 struct ForcedBatch {
   // In: the phase samples and azimuths of directions 0..n-1 (the kernel pads the rest of the last
-  // group of 4 with harmless values).
+  // group of 4 with harmless values): (pc, ps) = (cos, sin), or their bits (see the kernel).
   alignas(32) double mu[kForcedBatch], pc[kForcedBatch], ps[kForcedBatch];
+  uint32_t bits[kForcedBatch];
   // Out: the directions, wall distances t (+inf parallel to the axis), x = -sigma_min t, e ~ exp(x)
   // and ok = all bits set when t is finite and the incidence is not surely beyond the critical
   // angle (cos^2 >= tir_cos2), else 0.
@@ -45,8 +47,11 @@ struct ForcedBatchWall {
   double qx, qy, radius, tir_cos2, neg_sigma_min;
 };
 
-// Fills b's outputs for directions 0..n-1 (n <= kForcedBatch), see the file comment.
-void ForcedBatchGeometry(const RotationFrame& f, const ForcedBatchWall& w, int n, ForcedBatch* b);
+// Fills b's outputs for directions 0..n-1 (n <= kForcedBatch), see the file comment. With az
+// (AzimuthTables()) the azimuths come from b->bits, and b->pc, b->ps are set to AzimuthFromBits's
+// values (the same bits); with az = nullptr from b->pc, b->ps.
+void ForcedBatchGeometry(const RotationFrame& f, const ForcedBatchWall& w, int n,
+                         const direction_internal::AzimuthTable* az, ForcedBatch* b);
 
 // One stage of the forced-exit roulette chain (tracer.h): a bound below the limit so far survives
 // with probability bound / *lim and lowers the limit to it (a bound that is not below, NaN
@@ -89,7 +94,8 @@ inline bool SurvivesExp(Rng& rng, double c, double x, double e, double* lim, dou
 namespace internal {
 // For the test that both give the same bits: the baseline kernel, and the AVX2 one (nullptr when
 // the CPU or the architecture has none).
-using ForcedBatchKernel = void (*)(const RotationFrame&, const ForcedBatchWall&, int, ForcedBatch*);
+using ForcedBatchKernel = void (*)(const RotationFrame&, const ForcedBatchWall&, int,
+                                   const direction_internal::AzimuthTable*, ForcedBatch*);
 ForcedBatchKernel PortableForcedBatchKernel();
 ForcedBatchKernel Avx2ForcedBatchKernel();
 }  // namespace internal

@@ -483,9 +483,14 @@ class ThreadTracer::Path {
       counters_->forced_directions += static_cast<uint64_t>(nb);
       int nk = 0;
       if constexpr (kBatchedWall<G>) {
-        DrawForcedDirections(rng, shift, m, nb, u, fb.pc, fb.ps);
+        // The lattice's azimuths go in as their bits (turned into cos, sin in the kernel).
+        if (lattice_ != nullptr) {
+          for (int i = 0; i < nb; ++i) LatticePointAt(*lattice_, m + i, shift, &u[i], &fb.bits[i]);
+        } else {
+          DrawForcedDirections(rng, shift, m, nb, u, fb.pc, fb.ps);
+        }
         t_.phase_.SampleBatch(hero_, u, static_cast<size_t>(nb), fb.mu, lo);
-        ForcedBatchGeometry(frame, fw, nb, &fb);
+        ForcedBatchGeometry(frame, fw, nb, lattice_ != nullptr ? &AzimuthTables() : nullptr, &fb);
         for (int i = 0; i < nb; ++i) {
           // B1 in two steps: c e^{-sigma_t,min t} from the wall distance alone (a bound of B1, as
           // 1 - F <= 1), before the snapped hit, its normal and Fresnel; directions surely beyond

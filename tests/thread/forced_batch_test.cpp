@@ -1,7 +1,8 @@
 // The forced exits' batched per-direction work (core/thread/forced_batch.h) gives the scalar code's
 // bits: the rotation in a precomputed frame (direction.h) against RotateDirection, the tabulated
-// lattice offsets (forced_lattice.h) against LatticePoint, the vector kernel (AVX2 and baseline)
-// against RotateDirection + ThreadWall::ExitDistanceAndCosine + the tracer's tests for random and
+// lattice offsets (forced_lattice.h) against LatticePoint, the vector kernel (AVX2 and baseline,
+// azimuths given or from their bits) against AzimuthFromBits, RotateDirection,
+// ThreadWall::ExitDistanceAndCosine and the tracer's tests for random and
 // edge cases (axial and near-axial directions, grazing ones, points on the wall and at the centre),
 // and SurvivesExp against RouletteSurvives on the exact bound, including bounds within a few ulp of
 // the limit and of the draw.
@@ -97,8 +98,10 @@ Scalar ScalarPath(const ThreadWall& wall, const Vec3& q, const Vec3& d, double m
   return s;
 }
 
-void CheckKernel(internal::ForcedBatchKernel kernel, const char* name) {
+void CheckKernel(internal::ForcedBatchKernel kernel, const char* name, bool from_bits) {
   SCOPED_TRACE(name);
+  SCOPED_TRACE(from_bits ? "azimuths from bits" : "azimuths given");
+  const auto& az = AzimuthTables();
   Rng rng(13);
   const double radius = 7.5, n_in = 1.557, sigma_min = 0.37;
   const ThreadWall wall(radius, n_in);
@@ -131,19 +134,31 @@ void CheckKernel(internal::ForcedBatchKernel kernel, const char* name) {
         for (int i = 0; i < n; ++i) {
           // Lanes 0 and 1: mu = +-1 (the direction d itself: axial, grazing, ...), lane 2 almost.
           b.mu[i] = i == 0 ? 1.0 : i == 1 ? -1.0 : i == 2 ? 1.0 - 0x1p-52 : 2 * rng.Uniform() - 1;
-          phis[i] = SampleAzimuth(rng);
-          b.pc[i] = phis[i].c;
-          b.ps[i] = phis[i].s;
+          if (from_bits) {
+            // Every sector, both ends of it, and random bits.
+            const uint32_t k = i == 3 ? 0u : i == 4 ? 0xffffffffu : i == 5 ? (1u << 25) - 1 : i == 6 ? 1u << 25
+                                                                                         : static_cast<uint32_t>(rng.NextU64());
+            b.bits[i] = k;
+            phis[i] = AzimuthFromBits(k, az);
+          } else {
+            phis[i] = SampleAzimuth(rng);
+            b.pc[i] = phis[i].c;
+            b.ps[i] = phis[i].s;
+          }
         }
-        kernel(f, fw, n, &b);
+        kernel(f, fw, n, from_bits ? &az : nullptr, &b);
         for (int i = 0; i < n; ++i) {
+          ASSERT_EQ(BitsOf(b.pc[i]), BitsOf(phis[i].c));
+          ASSERT_EQ(BitsOf(b.ps[i]), BitsOf(phis[i].s));
           const Scalar s = ScalarPath(wall, q, d, b.mu[i], phis[i], tir, sigma_min);
           ASSERT_EQ(BitsOf(b.dx[i]), BitsOf(s.fd.x));
           ASSERT_EQ(BitsOf(b.dy[i]), BitsOf(s.fd.y));
           ASSERT_EQ(BitsOf(b.dz[i]), BitsOf(s.fd.z));
           ASSERT_EQ(BitsOf(b.t[i]), BitsOf(s.t)) << q.x << " " << q.y << " " << d.x << " " << d.y << " " << d.z;
           ASSERT_EQ(b.ok[i] != 0, s.ok);
-          if (b.ok[i]) ASSERT_EQ(b.ok[i], int64_t{-1});
+          if (b.ok[i]) {
+            ASSERT_EQ(b.ok[i], int64_t{-1});
+          }
           if (!s.ok) {
             (std::isfinite(s.t) ? tir_dropped : axial)++;
             continue;
@@ -162,14 +177,16 @@ void CheckKernel(internal::ForcedBatchKernel kernel, const char* name) {
 }
 
 TEST(ForcedBatch, KernelsGiveTheScalarBits) {
-  CheckKernel(internal::PortableForcedBatchKernel(), "portable");
-  if (internal::Avx2ForcedBatchKernel() != nullptr) {
-    CheckKernel(internal::Avx2ForcedBatchKernel(), "avx2");
-  } else {
-    GTEST_LOG_(INFO) << "no AVX2 on this CPU: only the baseline kernel checked";
+  for (bool from_bits : {false, true}) {
+    CheckKernel(internal::PortableForcedBatchKernel(), "portable", from_bits);
+    if (internal::Avx2ForcedBatchKernel() != nullptr) {
+      CheckKernel(internal::Avx2ForcedBatchKernel(), "avx2", from_bits);
+    } else {
+      GTEST_LOG_(INFO) << "no AVX2 on this CPU: only the baseline kernel checked";
+    }
+    // The dispatched one.
+    CheckKernel(&ForcedBatchGeometry, "dispatched", from_bits);
   }
-  // The dispatched one.
-  CheckKernel(&ForcedBatchGeometry, "dispatched");
 }
 
 // SurvivesExp against RouletteSurvives on c std::exp(x): the same result, limit, bound and draws
@@ -182,7 +199,9 @@ void ExpectSameDecision(Rng& rng, double c, double x, double e, double lim0) {
   const bool b = RouletteSurvives(r2, exact, &lim2);
   ASSERT_EQ(a, b) << c << " " << x << " " << lim0;
   ASSERT_EQ(BitsOf(lim1), BitsOf(lim2));
-  if (a) ASSERT_EQ(BitsOf(bound), BitsOf(exact));
+  if (a) {
+    ASSERT_EQ(BitsOf(bound), BitsOf(exact));
+  }
   ASSERT_EQ(r1.NextU64(), r2.NextU64());
   rng.NextU64();
 }
