@@ -69,26 +69,27 @@ inline bool RouletteSurvives(Rng& rng, double bound, double* lim) {
 // decision is that of the exact bound and std::exp is not called; otherwise, and for every
 // survivor, the exact bound is computed and used. Values near the underflow (e or c e below
 // 1e-290, where relative errors are not bounded) and non-finite ones take the exact path. On true
-// *bound = c * std::exp(x) (what the next stage multiplies).
-inline bool SurvivesExp(Rng& rng, double c, double x, double e, double* lim, double* bound) {
+// *exp_x = std::exp(x) (the bound is c * *exp_x, bit for bit; the next stages reuse both).
+inline bool SurvivesExp(Rng& rng, double c, double x, double e, double* lim, double* exp_x) {
   constexpr double kMargin = 1e-12;
   const double approx = c * e;
   if (e >= 1e-290 && approx >= 1e-290 && approx < HUGE_VAL) {
     if (approx >= *lim * (1 + kMargin)) {  // surely not below the limit: no draw
-      *bound = c * std::exp(x);
+      *exp_x = std::exp(x);
       return true;
     }
     if (approx <= *lim * (1 - kMargin)) {  // surely below (and > 0): draw
       const double v = rng.Uniform() * *lim;
       if (v >= approx * (1 + kMargin)) return false;
-      const double exact = c * std::exp(x);
+      *exp_x = std::exp(x);
+      const double exact = c * *exp_x;
       if (v >= exact) return false;
-      *lim = *bound = exact;
+      *lim = exact;
       return true;
     }
   }
-  *bound = c * std::exp(x);
-  return RouletteSurvives(rng, *bound, lim);
+  *exp_x = std::exp(x);
+  return RouletteSurvives(rng, c * *exp_x, lim);
 }
 
 namespace internal {

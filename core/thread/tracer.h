@@ -433,7 +433,7 @@ class ThreadTracer::Path {
         const double inv_eta = fhit.n_outside / geom.n_inside();
         const double fF = FresnelDielectric(std::abs(Dot(fd, fhit.n)), inv_eta);
         if (fF >= 1.0) continue;
-        ForcedTally(geom, p, fd, fhit, inv_eta, fF, rows[i], 0.0, rng);
+        ForcedTally(geom, p, fd, fhit, inv_eta, fF, rows[i], 0.0, -1.0, rng);
       }
     }
   }
@@ -461,6 +461,7 @@ class ThreadTracer::Path {
       Vec3 fd;
       BoundaryHit hit;
       double inv_eta, F, lim;
+      double exp_t = -1;  // e^{-sigma_t,min t} if known (ForcedTally's B2 reuses it), else < 0
       int i;
     };
     double u[kBatch], mu[kBatch], pc[kBatch], ps[kBatch];
@@ -500,8 +501,8 @@ class ThreadTracer::Path {
           if (!fb.ok[i]) continue;
           Kept& k = kept[nk];
           k.lim = lim0;
-          double b1a;
-          if (!SurvivesExp(rng, c, fb.x[i], fb.e[i], &k.lim, &b1a)) continue;
+          if (!SurvivesExp(rng, c, fb.x[i], fb.e[i], &k.lim, &k.exp_t)) continue;
+          const double b1a = c * k.exp_t;
           k.fd = Vec3(fb.dx[i], fb.dy[i], fb.dz[i]);
           k.hit = geom.ExitAt(p, k.fd, fb.t[i]);
           k.inv_eta = k.hit.n_outside / geom.n_inside();
@@ -519,6 +520,7 @@ class ThreadTracer::Path {
           Kept& k = kept[nk];
           k.fd = RotateInFrame(frame, mu[i], pc[i], ps[i]);
           k.lim = lim0;
+          k.exp_t = -1;
           k.hit = geom.Exit(p, k.fd);
           if (!std::isfinite(k.hit.t)) continue;
           k.inv_eta = k.hit.n_outside / geom.n_inside();
@@ -533,7 +535,7 @@ class ThreadTracer::Path {
       for (int j = 0; j < nk; ++j) {
         const Kept& k = kept[j];
         ForcedTally(geom, p, k.fd, k.hit, k.inv_eta, k.F, t_.phase_.RowsAt(hero_, mu[k.i], lo[k.i]),
-                    k.lim, rng);
+                    k.lim, k.exp_t, rng);
       }
     }
   }
@@ -584,10 +586,11 @@ class ThreadTracer::Path {
   // < 1: its per-band weights tallied. rows: the hero's table at the direction's mu. lim > 0: the
   // roulette's limit so far (ForcedExitsRouletted); the record bound B2 < lim survives with
   // probability B2 / lim and the survivor is scaled by tau / min(lim, B2). lim = 0: no roulette.
+  // exp_t: std::exp(-sigma_t,min fhit.t) if the caller has it (B1's), or < 0.
   template <class G>
   void ForcedTally(const G& geom, const Vec3& p, const Vec3& fd, const BoundaryHit& fhit,
                    double inv_eta, double fF, const SpectralPhaseTable::Rows& rows, double lim,
-                   Rng& rng) {
+                   double exp_t, Rng& rng) {
     const size_t K = K_;
     const double ft = fhit.t;
     const Vec3& fn = fhit.n;
@@ -603,7 +606,8 @@ class ThreadTracer::Path {
     double scale = (1.0 - fF) * static_cast<double>(K) / (sm.sum * forced_exits_);
     if (lim > 0) {
       // w_k = a_k rf_k e^{-sigma_t,k t} scale <= max_k(a_k rf_k) e^{-sigma_t,min t} scale.
-      if (!Survives(rng, sm.max * std::exp(-t_.sigma_t_min_ * ft) * scale, &lim)) return;
+      const double e = exp_t >= 0 ? exp_t : std::exp(-t_.sigma_t_min_ * ft);
+      if (!Survives(rng, sm.max * e * scale, &lim)) return;
       if (lim < forced_roulette_) scale *= forced_roulette_ / lim;
     }
     Vec3 fwo;

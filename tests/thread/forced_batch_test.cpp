@@ -193,14 +193,15 @@ TEST(ForcedBatch, KernelsGiveTheScalarBits) {
 // (the two generators stay in step), with e perturbed by up to +-2 ulp as ForcedBatch::e may be.
 void ExpectSameDecision(Rng& rng, double c, double x, double e, double lim0) {
   Rng r1 = rng, r2 = rng;
-  double lim1 = lim0, lim2 = lim0, bound = -1;
-  const bool a = SurvivesExp(r1, c, x, e, &lim1, &bound);
+  double lim1 = lim0, lim2 = lim0, exp_x = -1;
+  const bool a = SurvivesExp(r1, c, x, e, &lim1, &exp_x);
   const double exact = c * std::exp(x);
   const bool b = RouletteSurvives(r2, exact, &lim2);
   ASSERT_EQ(a, b) << c << " " << x << " " << lim0;
   ASSERT_EQ(BitsOf(lim1), BitsOf(lim2));
   if (a) {
-    ASSERT_EQ(BitsOf(bound), BitsOf(exact));
+    ASSERT_EQ(BitsOf(exp_x), BitsOf(std::exp(x)));
+    ASSERT_EQ(BitsOf(c * exp_x), BitsOf(exact));
   }
   ASSERT_EQ(r1.NextU64(), r2.NextU64());
   rng.NextU64();
