@@ -18,6 +18,7 @@
 
 #include "core/base/math.h"
 #include "core/optics/fresnel.h"
+#include "core/thread/beam_tally.h"
 #include "core/thread/estimators.h"
 
 namespace weft::thread::internal {
@@ -180,36 +181,54 @@ double AddTwiceMax(const double* w, double* a, double* b, size_t n) {
   return wmax;
 }
 
-// The number of values of the decreasing list `e` above z (branch-free binary search); false if z
-// is within ExitBins::kMargin of one of them (only its two neighbours in the list can be).
-bool CountAbove(const std::vector<double>& e, double z, size_t* count) {
-  if (e.empty()) {
+}  // namespace
+
+EdgeCounter::EdgeCounter(std::vector<double> e) : e_(std::move(e)) {
+  if (e_.size() >= kUnsure) return;  // the table holds counts below kUnsure: binary search only
+  const double h = 2.0 / static_cast<double>(kCells), pad = 2 * ExitBins::kMargin + 1e-12;
+  for (size_t i = 0; i < kCells; ++i) {
+    const double lo = -1.0 + h * static_cast<double>(i) - pad, hi = -1.0 + h * static_cast<double>(i + 1) + pad;
+    size_t above = 0;
+    bool clear = true;
+    for (double v : e_) {
+      if (v >= lo && v <= hi) clear = false;
+      if (v > hi) ++above;
+    }
+    if (clear) lut_[i] = static_cast<uint8_t>(above);
+  }
+}
+
+// Branch-free binary search; only the two neighbours of z in the list can be within the margin.
+bool EdgeCounter::CountExactly(double z, size_t* count) const {
+  if (e_.empty()) {
     *count = 0;
     return true;
   }
-  const double* base = e.data();
-  for (size_t n = e.size(); n > 1;) {
+  const double* base = e_.data();
+  for (size_t n = e_.size(); n > 1;) {
     const size_t half = n / 2;
     base = base[half] > z ? base + half : base;
     n -= half;
   }
-  const size_t c = static_cast<size_t>(base - e.data()) + (base[0] > z ? 1 : 0);
-  if (c > 0 && e[c - 1] - z <= ExitBins::kMargin) return false;
-  if (c < e.size() && z - e[c] <= ExitBins::kMargin) return false;
+  const size_t c = static_cast<size_t>(base - e_.data()) + (base[0] > z ? 1 : 0);
+  if (c > 0 && e_[c - 1] - z <= ExitBins::kMargin) return false;
+  if (c < e_.size() && z - e_[c] <= ExitBins::kMargin) return false;
   *count = c;
   return !std::isnan(z);
 }
 
-}  // namespace
-
 ExitBins::ExitBins(const BrdfGrid& g, size_t n_cross)
     : g_(&g), in_(Make(g.theta_in, g.phi_in)), out_(Make(g.theta_out, g.phi_out)), n_cross_(n_cross) {
-  for (size_t k = 1; k < n_cross; ++k) cross_cos_.push_back(std::cos(k * kPi / static_cast<double>(n_cross)));
+  std::vector<double> cc;
+  for (size_t k = 1; k < n_cross; ++k) cc.push_back(std::cos(k * kPi / static_cast<double>(n_cross)));
+  cross_cos_ = EdgeCounter(std::move(cc));
 }
 
 ExitBins::Pair ExitBins::Make(const BrdfAxis& theta, const BrdfAxis& phi) {
   Pair a;
-  for (double e : theta.edges()) a.cos_theta.push_back(std::cos(e));
+  std::vector<double> ct;
+  for (double e : theta.edges()) ct.push_back(std::cos(e));
+  a.cos_theta = EdgeCounter(std::move(ct));
   const std::vector<double>& pe = phi.edges();
   double widest = 0;
   for (size_t i = 0; i < pe.size(); ++i) {
@@ -231,7 +250,7 @@ bool ExitBins::Find(const Pair& a, const Vec3& w, AxisBins* out) {
   // theta > edge  <=>  cos theta = w.z < cos(edge); |d cos| <= |d theta|.
   const size_t ne = a.cos_theta.size();
   size_t count;
-  if (!CountAbove(a.cos_theta, w.z, &count)) return false;
+  if (!a.cos_theta.Count(w.z, &count)) return false;
   if (count == 0 || count == ne) {  // outside [lo, hi]
     out->t = out->p = -1;
     return true;
@@ -262,7 +281,7 @@ AxisBins ExitBins::Exact(const BrdfAxis& theta, const BrdfAxis& phi, const Vec3&
 
 bool ExitBins::Cross(double z, size_t* bin) const {
   // acos z > k pi / n  <=>  z < cos(k pi / n); |d acos| >= |d z|.
-  return CountAbove(cross_cos_, z, bin);
+  return cross_cos_.Count(z, bin);
 }
 
 size_t ExitBins::CrossExact(double z) const {
@@ -328,12 +347,17 @@ StatusOr<VolumeRun> RunBeam(const ThreadJob& job, const ThreadModel& model,
     for (size_t j = 0; j < npo; ++j) img_po[m * npo + j] = ImageBin(j, npo, m);
   }
   // The table cell of an exit in bins (ti, pi, to, po): with folding the smallest of its orbit.
+  // The images keep ti and to, so the smallest is the image with the smallest (pi, po) pair,
+  // whatever ti and to: canon[pi * npo + po] = that image's pi * n_out + po.
+  std::vector<uint32_t> canon(npi * npo);
+  for (size_t pi = 0; pi < npi; ++pi)
+    for (size_t po = 0; po < npo; ++po) {
+      size_t c = pi * n_out + po;
+      for (int m = 1; m < 4 && fold; ++m) c = std::min(c, img_pi[m * npi + pi] * n_out + img_po[m * npo + po]);
+      canon[pi * npo + po] = static_cast<uint32_t>(c);
+    }
   auto CellOf = [&](size_t ti, size_t pi, size_t to, size_t po) {
-    size_t c = (ti * npi + pi) * n_out + to * npo + po;
-    if (!fold) return c;
-    for (int m = 1; m < 4; ++m)
-      c = std::min(c, (ti * npi + img_pi[m * npi + pi]) * n_out + to * npo + img_po[m * npo + po]);
-    return c;
+    return ti * npi * n_out + to * npo + canon[pi * npo + po];
   };
   auto Canonical = [&](size_t ib, size_t ob) { return CellOf(ib / npi, ib % npi, ob / npo, ob % npo); };
   // A tally counts if any cell of its orbit is selected.
@@ -350,9 +374,9 @@ StatusOr<VolumeRun> RunBeam(const ThreadJob& job, const ThreadModel& model,
   std::vector<long long>& S1 = st.s1;
   std::vector<long long>& S2 = st.s2;
   std::vector<uint64_t>& tallies = st.tallies;  // records per cell (VolumeRun::cell_tallies)
-  S1.assign(n_in * n_out * K, 0);
-  S2.assign(n_in * n_out * K, 0);
-  tallies.assign(n_in * n_out, 0);
+  ZeroedTable(S1, n_in * n_out * K);  // huge pages where the kernel gives them (beam_tally.h)
+  ZeroedTable(S2, n_in * n_out * K);
+  ZeroedTable(tallies, n_in * n_out);
   // Who adds where: one worker adds plainly into the shared table; with more workers, worker 0
   // keeps doing so and the others add into private copies, added into the shared table after every
   // round (integer sums: the same bits in any order), unless the copies would exceed
@@ -362,10 +386,6 @@ StatusOr<VolumeRun> RunBeam(const ThreadJob& job, const ThreadModel& model,
   const bool private_tables = workers > 1 && (workers - 1) * table_bytes <= kPrivateTableBytes;
   const bool atomic_adds = workers > 1 && !private_tables;
   std::vector<WorkerTable> worker_tables(private_tables ? static_cast<size_t>(workers - 1) : 0);
-  auto add = [atomic_adds](long long* a, size_t i, long long v) {
-    if (atomic_adds) std::atomic_ref<long long>(a[i]).fetch_add(v, std::memory_order_relaxed);
-    else a[i] += v;
-  };
   const ExitBins bins(g, n_cross);
   const double inv_R = 1.0 / tracer.radius();
   const ThreadWall wall(tracer.radius(), tracer.n_host());
@@ -380,9 +400,9 @@ StatusOr<VolumeRun> RunBeam(const ThreadJob& job, const ThreadModel& model,
     if (private_tables && worker > 0) {
       WorkerTable& wt = worker_tables[static_cast<size_t>(worker - 1)];
       if (wt.s1.empty()) {
-        wt.s1.assign(S1.size(), 0);
-        wt.s2.assign(S2.size(), 0);
-        wt.n.assign(tallies.size(), 0);
+        ZeroedTable(wt.s1, S1.size());
+        ZeroedTable(wt.s2, S2.size());
+        ZeroedTable(wt.n, tallies.size());
         wt.dirty.assign(tallies.size() / WorkerTable::kBlock + 1, 0);
       }
       t1 = wt.s1.data();
@@ -393,7 +413,7 @@ StatusOr<VolumeRun> RunBeam(const ThreadJob& job, const ThreadModel& model,
     Rng rng(job.seed, task_offset + static_cast<uint64_t>(task), round);
     std::vector<double> scratch(6 * K), absorbed(K), pr(K), pt(K), pcross(n_cross * K), acc(K);
     std::vector<uint8_t> cross_used(n_cross);
-    std::vector<uint32_t> rec_cell, order_buf;
+    std::vector<uint64_t> rec_key;  // a record's cell << 32 | its index (its weights: rec_w)
     std::vector<double> rec_w;
     const uint64_t count = BatchPhotons(round);
     for (uint64_t p = 0; p < count; ++p) {
@@ -421,7 +441,7 @@ StatusOr<VolumeRun> RunBeam(const ThreadJob& job, const ThreadModel& model,
       std::fill(absorbed.begin(), absorbed.end(), 0.0);
       std::fill(pr.begin(), pr.end(), 0.0);
       std::fill(pt.begin(), pt.end(), 0.0);
-      rec_cell.clear();
+      rec_key.clear();
       rec_w.clear();
       const size_t ai = cross_bin(alpha);
       Vec3 d;
@@ -463,7 +483,11 @@ StatusOr<VolumeRun> RunBeam(const ThreadJob& job, const ThreadModel& model,
                          const size_t c = CellOf(static_cast<size_t>(bi.t), static_cast<size_t>(bi.p),
                                                  static_cast<size_t>(bo.t), static_cast<size_t>(bo.p));
                          if (!cell_selected[c]) return;
-                         rec_cell.push_back(static_cast<uint32_t>(c));
+                         // The photon's end adds to these rows: fetched while it is traced on.
+                         PrefetchRow(t1 + c * K, K * sizeof(long long));
+                         PrefetchRow(t2 + c * K, K * sizeof(long long));
+                         __builtin_prefetch(tn + c, 1, 3);
+                         rec_key.push_back(static_cast<uint64_t>(c) << 32 | rec_key.size());
                          const double xb = X_ph * boost;
                          const size_t at = rec_w.size();
                          rec_w.resize(at + K);
@@ -474,31 +498,37 @@ StatusOr<VolumeRun> RunBeam(const ThreadJob& job, const ThreadModel& model,
       // This photon's tallies, merged per cell (so the sums of squares are per photon), added to
       // the table in fixed point: integer sums are associative, so the result does not depend on
       // the order in which workers add.
-      order_buf.resize(rec_cell.size());
-      for (size_t i = 0; i < order_buf.size(); ++i) order_buf[i] = static_cast<uint32_t>(i);
-      std::sort(order_buf.begin(), order_buf.end(),
-                [&](uint32_t x, uint32_t y) { return rec_cell[x] < rec_cell[y]; });
-      for (size_t i = 0; i < order_buf.size();) {
-        const uint32_t c = rec_cell[order_buf[i]];
-        const double* sum = &rec_w[static_cast<size_t>(order_buf[i]) * K];  // one record: its weights
-        if (++i < order_buf.size() && rec_cell[order_buf[i]] == c) {
+      // Sorted by cell (the keys compare as the cells alone: the order std::sort gives the records
+      // of a cell, and so each cell's sum of doubles, is the one it gave sorting the indices by
+      // cell, as before).
+      std::sort(rec_key.begin(), rec_key.end(), [](uint64_t x, uint64_t y) { return (x >> 32) < (y >> 32); });
+      const size_t n_rec = rec_key.size();
+      for (size_t i = 0; i < n_rec;) {
+        const size_t c = static_cast<size_t>(rec_key[i] >> 32);
+        const double* sum = &rec_w[static_cast<size_t>(rec_key[i] & 0xffffffffu) * K];  // one record
+        if (++i < n_rec && (rec_key[i] >> 32) == c) {
           std::copy(sum, sum + K, acc.begin());
-          for (; i < order_buf.size() && rec_cell[order_buf[i]] == c; ++i) {
-            const double* w = &rec_w[static_cast<size_t>(order_buf[i]) * K];
+          for (; i < n_rec && (rec_key[i] >> 32) == c; ++i) {
+            const double* w = &rec_w[static_cast<size_t>(rec_key[i] & 0xffffffffu) * K];
             for (size_t bnd = 0; bnd < K; ++bnd) acc[bnd] += w[bnd];
           }
           sum = acc.data();
         }
-        if (atomic_adds) std::atomic_ref<uint64_t>(tn[c]).fetch_add(1, std::memory_order_relaxed);
-        else tn[c]++;
-        if (dirty) dirty[c / WorkerTable::kBlock] = 1;
-        for (size_t bnd = 0; bnd < K; ++bnd) {
-          const double v = sum[bnd];
-          if (v == 0) continue;
-          const size_t idx = static_cast<size_t>(c) * K + bnd;
-          // Weights are >= 0: x + 0.5 truncated is round-half-up (inline; llround is a libm call).
-          add(t1, idx, static_cast<long long>(v * kQ1 + 0.5));
-          add(t2, idx, static_cast<long long>(v * v * kQ2 + 0.5));
+        if (atomic_adds) {
+          std::atomic_ref<uint64_t>(tn[c]).fetch_add(1, std::memory_order_relaxed);
+          for (size_t bnd = 0; bnd < K; ++bnd) {
+            const double v = sum[bnd];
+            if (v == 0) continue;
+            // Weights are >= 0: x + 0.5 truncated is round-half-up (inline; llround is a libm call).
+            std::atomic_ref<long long>(t1[c * K + bnd]).fetch_add(static_cast<long long>(v * kQ1 + 0.5),
+                                                                  std::memory_order_relaxed);
+            std::atomic_ref<long long>(t2[c * K + bnd]).fetch_add(static_cast<long long>(v * v * kQ2 + 0.5),
+                                                                  std::memory_order_relaxed);
+          }
+        } else {
+          tn[c]++;
+          if (dirty) dirty[c / WorkerTable::kBlock] = 1;
+          AddFixedPoint(t1 + c * K, t2 + c * K, sum, kQ1, kQ2, K);  // the same integers, 4 bands at a time
         }
       }
       // Rows of the cross-section this photon reached (the others add zeros).
@@ -570,39 +600,60 @@ StatusOr<VolumeRun> RunBeam(const ThreadJob& job, const ThreadModel& model,
   };
 
   // Normalisation per cell: 1 / (Omega_cell Omega_perp_bin).
-  std::vector<double> norm(n_in * n_out, 0.0);
+  std::vector<double> omega_in(n_in), proj(n_out);  // solid angle of ib, projected one of ob
   for (size_t ti = 0; ti < g.theta_in.bins(); ++ti)
-    for (size_t pi = 0; pi < g.phi_in.bins(); ++pi)
-      for (size_t to = 0; to < g.theta_out.bins(); ++to)
-        for (size_t po = 0; po < g.phi_out.bins(); ++po) {
-          const size_t ib = ti * g.phi_in.bins() + pi, ob = to * g.phi_out.bins() + po;
-          norm[ib * n_out + ob] = 1.0 / (IncidentSolidAngle(g, ti, pi) * ProjectedSolidAngle(g, to, po));
-        }
-  auto finish = [&]() {
+    for (size_t pi = 0; pi < npi; ++pi) omega_in[ti * npi + pi] = IncidentSolidAngle(g, ti, pi);
+  for (size_t to = 0; to < g.theta_out.bins(); ++to)
+    for (size_t po = 0; po < npo; ++po) proj[to * npo + po] = ProjectedSolidAngle(g, to, po);
+  std::vector<double> norm(n_in * n_out, 0.0);
+  for (size_t ib = 0; ib < n_in; ++ib)
+    for (size_t ob = 0; ob < n_out; ++ob) norm[ib * n_out + ob] = 1.0 / (omega_in[ib] * proj[ob]);
+  // The table's values and errors from the sums, and the run's error: EnergyWeightedError's sums
+  // (thread_job.cpp) in its order (cells, then bands) and with its terms, over the same nonzero
+  // values, formed here in the same pass. store = false: the error only (between rounds, where
+  // the values are not used; the last round and a stop store them).
+  bool stored = false;  // run.value / run.se hold the current sums
+  auto finish = [&](bool store) {
     const double N = static_cast<double>(run.photons);
-    run.value.assign(S1.size(), 0.0);
-    run.se.assign(S1.size(), 0.0);
+    if (store) {
+      ZeroedTable(run.value, S1.size());
+      ZeroedTable(run.se, S1.size());
+    }
+    double num = 0, den = 0;
     for (size_t c = 0; c < n_in * n_out; ++c) {
       const size_t src = fold ? Canonical(c / n_out, c % n_out) : c;
       // Folded: each of the orbit's four cells gets a quarter of every photon's tally.
       const double f1 = fold ? 0.25 : 1.0, f2 = f1 * f1;
       if (!(cells.empty() ? selected[c / n_out] : cells[c])) continue;
+      const double pr = proj[c % n_out];
       for (size_t k = 0; k < K; ++k) {
         const size_t i = c * K + k, is = src * K + k;
         if (S1[is] == 0) continue;
         const double s1 = f1 * static_cast<double>(S1[is]) / kQ1, s2 = f2 * static_cast<double>(S2[is]) / kQ2;
-        run.value[i] = s1 / N * norm[c];
+        const double f = s1 / N * norm[c];
         const double var = std::max(0.0, s2 - s1 * s1 / N) / (N * (N - 1));
-        run.se[i] = std::sqrt(var) * norm[c];
+        const double s = std::sqrt(var) * norm[c];
+        if (store) {
+          run.value[i] = f;
+          run.se[i] = s;
+        }
+        if (!(f > 0)) continue;
+        num += pr * s * s / f;
+        den += pr * f;
       }
     }
-    run.error = EnergyWeightedError(g, K, run.value, run.se, nullptr);
+    run.error = den > 0 ? std::sqrt(num / den) : 0.0;
+    stored = store;
   };
+  // Between rounds the error is only read by the progress report and the target-error stop.
+  const bool error_each_round = job.progress || job.accuracy.target_error > 0;
 
   for (uint64_t round = first_round; round < rounds; ++round) {
     RunRoundOnWorkers(job.threads, S, round, work, merge);
     add_worker_tables();
-    finish();
+    const bool last = round + 1 == rounds;
+    if (last || error_each_round) finish(last);
+    else stored = false;
     const bool stop = AfterRound(job, clock, run.photons, budget, run.error, &run);
     if (on_round && *on_round && round + 1 < rounds) {
       st.rounds = round + 1;
@@ -613,7 +664,7 @@ StatusOr<VolumeRun> RunBeam(const ThreadJob& job, const ThreadModel& model,
     }
     if (stop) break;
   }
-  finish();
+  if (!stored) finish(true);
   run.cell_tallies = std::move(tallies);
 
   // Cross-section between inclination bands: Q / R = 4 pi integral sin^2 a P(Ao | a) da

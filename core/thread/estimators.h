@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <atomic>
 #include <chrono>
+#include <cstdint>
 #include <cmath>
 #include <functional>
 #include <thread>
@@ -169,6 +170,36 @@ int OutgoingBin(const BrdfGrid& g, const Vec3& w);
 struct AxisBins {
   int t = -1, p = -1;  // theta and phi bin; t = -1: outside the theta axis
 };
+// The number of values of a decreasing list above z, or "unsure" (false) when z is within
+// ExitBins::kMargin of one of them (or NaN). CountExactly: a binary search. Count: the same
+// answers from a table over kCells equal cells of z in [-1, 1]: a cell that no value comes within
+// 2 kMargin of (widened by 1e-12 for the rounding of the cell index) has one count and is sure
+// for all its z; the others (about two per value) and z outside [-1, 1] take the binary search.
+class EdgeCounter {
+ public:
+  static constexpr size_t kCells = 2048;
+  EdgeCounter() = default;
+  explicit EdgeCounter(std::vector<double> e);
+  bool Count(double z, size_t* count) const {
+    const double u = (z + 1.0) * scale_;
+    if (u >= 0.0 && u < static_cast<double>(kCells)) {
+      const uint8_t v = lut_[static_cast<size_t>(u)];
+      if (v != kUnsure) {
+        *count = v;
+        return true;
+      }
+    }
+    return CountExactly(z, count);
+  }
+  bool CountExactly(double z, size_t* count) const;
+  size_t size() const { return e_.size(); }
+
+ private:
+  static constexpr uint8_t kUnsure = 255;
+  std::vector<double> e_;
+  std::vector<uint8_t> lut_ = std::vector<uint8_t>(kCells, kUnsure);
+  double scale_ = 0.5 * static_cast<double>(kCells);
+};
 class ExitBins {
  public:
   static constexpr double kMargin = 1e-10;
@@ -184,7 +215,7 @@ class ExitBins {
 
  private:
   struct Pair {
-    std::vector<double> cos_theta;  // cosines of the theta edges (decreasing)
+    EdgeCounter cos_theta;          // cosines of the theta edges (decreasing)
     std::vector<double> ux, uy;     // phi edge directions, n + 1 (the last = the first's turn)
     double phi0 = 0, inv_dphi = 0;  // guess: bin = floor((phi - phi0) * inv_dphi) mod n
     bool fast_phi = false;          // every phi bin narrower than pi - 1e-6
@@ -194,7 +225,7 @@ class ExitBins {
   static AxisBins Exact(const BrdfAxis& theta, const BrdfAxis& phi, const Vec3& w);
   const BrdfGrid* g_;
   Pair in_, out_;
-  std::vector<double> cross_cos_;  // cos(k pi / n), k = 1..n-1
+  EdgeCounter cross_cos_;  // cos(k pi / n), k = 1..n-1
   size_t n_cross_;
 };
 

@@ -1,7 +1,7 @@
 weft_test(thread_unit_test SOURCES geometry_test.cpp energy_test.cpp effects_test.cpp wall_geometry_test.cpp
           spectral_phase_guide_test.cpp hero_selection_test.cpp
           LIBS weft_thread)
-weft_test(thread_exit_bins_test SOURCES exit_bins_test.cpp LIBS weft_thread)
+weft_test(thread_exit_bins_test SOURCES exit_bins_test.cpp beam_tally_test.cpp LIBS weft_thread)
 weft_test(thread_statistical_test SOURCES estimators_test.cpp reciprocity_test.cpp beam_sampling_test.cpp
           LIBS weft_thread LABELS slow)
 if(TARGET weft_transport)

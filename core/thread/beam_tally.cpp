@@ -1,0 +1,106 @@
+#include "core/thread/beam_tally.h"
+
+#include <cstring>
+
+#if defined(__linux__)
+#include <sys/mman.h>
+#endif
+
+// The 32-byte vector types are only passed between always-inlined helpers (no ABI crossing).
+#pragma GCC diagnostic ignored "-Wpsabi"
+
+namespace weft::thread::internal {
+namespace {
+
+typedef double V4 __attribute__((vector_size(32)));
+typedef long long I4 __attribute__((vector_size(32)));
+
+// Vector constants from memory (not built in registers: valgrind 3.19 cannot run some of the lane
+// moves GCC uses for those, see band_math.cpp).
+alignas(32) constexpr double kTwo52[4] = {4503599627370496.0, 4503599627370496.0, 4503599627370496.0,
+                                          4503599627370496.0};
+alignas(32) constexpr double kHalf[4] = {0.5, 0.5, 0.5, 0.5};
+
+template <class T>
+[[gnu::always_inline]] inline T LoadAs(const void* p) {
+  T v;
+  std::memcpy(&v, p, sizeof(v));
+  return v;
+}
+template <class T>
+[[gnu::always_inline]] inline void StoreTo(void* p, const T& v) {
+  std::memcpy(p, &v, sizeof(v));
+}
+
+// trunc(y) of 4 lanes, given that every lane is in [0, 2^52) (see the header).
+[[gnu::always_inline]] inline I4 Trunc4(const V4& y, const V4& two52) {
+  const V4 t = y + two52;
+  const I4 r = LoadAs<I4>(&t) - LoadAs<I4>(&two52);  // rint(y)
+  const V4 rd = t - two52;                            // rint(y) as a double (exact)
+  return r + (rd > y);                                // the mask is -1 where rint(y) > y
+}
+
+#define WEFT_TALLY_KERNELS(TARGET, NAME)                                                            \
+  TARGET void NAME##AddFixedKernel(long long* s1, long long* s2, const double* v, double q1,        \
+                                  double q2, size_t n) {                                           \
+    const size_t n4 = n & ~size_t{3};                                                              \
+    const V4 two52 = LoadAs<V4>(kTwo52), half = LoadAs<V4>(kHalf);                                 \
+    const V4 vq1 = V4{q1, q1, q1, q1}, vq2 = V4{q2, q2, q2, q2};                                   \
+    size_t i = 0;                                                                                  \
+    for (; i < n4; i += 4) {                                                                       \
+      const V4 x = LoadAs<V4>(v + i);                                                              \
+      const V4 y1 = x * vq1 + half, y2 = x * x * vq2 + half;                                       \
+      const I4 ok = (y1 >= 0.0) & (y1 < two52) & (y2 >= 0.0) & (y2 < two52);                       \
+      if ((ok[0] & ok[1] & ok[2] & ok[3]) == 0) {                                                  \
+        AddFixedPointScalar(s1 + i, s2 + i, v + i, q1, q2, 4);                                     \
+        continue;                                                                                  \
+      }                                                                                            \
+      StoreTo(s1 + i, LoadAs<I4>(s1 + i) + Trunc4(y1, two52));                                     \
+      StoreTo(s2 + i, LoadAs<I4>(s2 + i) + Trunc4(y2, two52));                                     \
+    }                                                                                              \
+    AddFixedPointScalar(s1 + i, s2 + i, v + i, q1, q2, n - i);                                     \
+  }
+
+WEFT_TALLY_KERNELS(, Portable)
+#if defined(__x86_64__)
+WEFT_TALLY_KERNELS([[gnu::target("avx2")]], Avx2)
+#endif
+#undef WEFT_TALLY_KERNELS
+
+AddFixedPointFn Pick() {
+#if defined(__x86_64__)
+  __builtin_cpu_init();
+  if (__builtin_cpu_supports("avx2")) return Avx2AddFixedKernel;
+#endif
+  return PortableAddFixedKernel;
+}
+
+}  // namespace
+
+void AddFixedPoint(long long* s1, long long* s2, const double* v, double q1, double q2, size_t n) {
+  static const AddFixedPointFn best = Pick();
+  best(s1, s2, v, q1, q2, n);
+}
+
+AddFixedPointFn PortableAddFixedPoint() { return PortableAddFixedKernel; }
+AddFixedPointFn Avx2AddFixedPoint() {
+#if defined(__x86_64__)
+  return __builtin_cpu_supports("avx2") ? Avx2AddFixedKernel : nullptr;
+#else
+  return nullptr;
+#endif
+}
+
+void AdviseHugePages(void* p, size_t bytes) {
+#if defined(__linux__) && defined(MADV_HUGEPAGE)
+  constexpr uintptr_t kHuge = uintptr_t{2} << 20;
+  const uintptr_t lo = (reinterpret_cast<uintptr_t>(p) + kHuge - 1) & ~(kHuge - 1);
+  const uintptr_t hi = (reinterpret_cast<uintptr_t>(p) + bytes) & ~(kHuge - 1);
+  if (p && hi > lo) madvise(reinterpret_cast<void*>(lo), hi - lo, MADV_HUGEPAGE);  // advice only
+#else
+  (void)p;
+  (void)bytes;
+#endif
+}
+
+}  // namespace weft::thread::internal
