@@ -169,6 +169,7 @@ StatusOr<SpectralPhaseTable> SpectralPhaseTable::Build(
     }
   }
   for (size_t h = 0; h < nb; ++h) t.ratio_min_[h * nb + h] = 1.0;
+  t.min_ratio_ = *std::min_element(t.ratio_min_.begin(), t.ratio_min_.end());
   t.ratio_group_ = nb <= 16 ? 1 : std::max<size_t>(4, (nb + 63) / 64);
   const size_t ng = (nb + t.ratio_group_ - 1) / t.ratio_group_;
   t.group_ratio_min_.assign(ng * nb, HUGE_VAL);

@@ -91,6 +91,9 @@ class SpectralPhaseTable {
   // most 64 groups), GroupRatioMin()[g * bands + h] = min over k in group g of RatioMin(h)[k] and
   // OwnGroupRatioMin()[h] = that of h's own group.
   size_t RatioGroupSize() const { return ratio_group_; }
+  // The least of all those bounds, min over h, k of RatioMin(h)[k] (<= 1): a bound of every ratio
+  // p_k / p_h, for a cheaper, looser bound than ForcedRatioBound's (tracer.h, B0).
+  double MinRatio() const { return min_ratio_; }
   const double* GroupRatioMin() const { return group_ratio_min_.data(); }
   const double* OwnGroupRatioMin() const { return own_group_ratio_min_.data(); }
   double MeanCosine(size_t b) const { return g_[b]; }
@@ -125,6 +128,7 @@ class SpectralPhaseTable {
   double SampleAt(size_t b, double u, size_t* lo) const;
   std::vector<double> ratio_min_;  // [h * bands + k]
   size_t ratio_group_ = 4;
+  double min_ratio_ = 1;
   std::vector<double> group_ratio_min_;  // [g * bands + h]
   std::vector<double> own_group_ratio_min_;
   static size_t GuideBin(double u) {

@@ -308,7 +308,7 @@ class ThreadTracer::Path {
     const Vec3 d_in = *d;
     if (forced_exits_ > 0) {
       if (forced_roulette_ > 0) {
-        ForcedExitsRouletted(geom, q, d_in, rng);
+        ForcedExitsRouletted(geom, q, d_in, sm, rng);
       } else {
         ForcedExits(geom, q, d_in, rng);
       }
@@ -446,15 +446,37 @@ class ThreadTracer::Path {
   // bounds every record of the collision, B1 a record once its wall distance and Fresnel factor
   // are known (before its table rows are read), B2 = the record bound of the per-band weights.
   template <class G>
-  void ForcedExitsRouletted(const G& geom, const Vec3& p, const Vec3& d, Rng& rng) {
+  void ForcedExitsRouletted(const G& geom, const Vec3& p, const Vec3& d, const SumMax& sm, Rng& rng) {
     const double tau = forced_roulette_;
-    const double c = ForcedBoundFactor();
     double lim0 = tau;
+    const double e0 = std::exp(-t_.sigma_t_min_ * MinWallDistance(geom, p));
+    double c;
     {
-      const double b0 = c * std::exp(-t_.sigma_t_min_ * MinWallDistance(geom, p));
-      if (!Survives(rng, b0, &lim0)) {
-        counters_->forced_skipped++;
-        return;
+      // B0 = c e0 with c = ForcedBoundFactor(). Most collisions are dropped here, and c costs
+      // O(K G): first the O(1) bound c_hi >= c (CheapBoundFactor), which decides the roulette as
+      // B0 would wherever it is clear by a relative 1e-12 margin (the same draw: c_hi e0 below
+      // tau means B0 below tau too; a draw above c_hi e0 is above B0). Otherwise, and for every
+      // survivor, the exact B0 decides.
+      const double c_hi = CheapBoundFactor(sm);
+      if (c_hi * e0 < tau * (1 - 1e-12)) {
+        const double v = rng.Uniform() * tau;  // RouletteSurvives's draw
+        if (v >= c_hi * e0 * (1 + 1e-12)) {
+          counters_->forced_skipped++;
+          return;
+        }
+        c = ForcedBoundFactor();
+        const double b0 = c * e0;
+        if (!(b0 > 0) || v >= b0) {
+          counters_->forced_skipped++;
+          return;
+        }
+        lim0 = b0;
+      } else {
+        c = ForcedBoundFactor();
+        if (!Survives(rng, c * e0, &lim0)) {
+          counters_->forced_skipped++;
+          return;
+        }
       }
     }
     struct Kept {
@@ -561,6 +583,18 @@ class ThreadTracer::Path {
       c = ForcedRatioBound(r_, a_, ph.GroupRatioMin(), ph.OwnGroupRatioMin(), ph.RatioGroupSize(), K);
     }
     return c * (1.0 + 1e-9) * static_cast<double>(K) / static_cast<double>(forced_exits_);
+  }
+
+  // A bound c_hi >= ForcedBoundFactor() in O(1) from the collision's sum S of r and max_k a_k r_k
+  // (sm, CollisionUpdate's): each denominator of ForcedRatioBound is >= m S with m =
+  // SpectralPhaseTable::MinRatio() (every ratio bound it uses is >= m, and own group's <= 1), so
+  // its result is <= max_k a_k r_k / (m S); times a relative 1e-6 against rounding (ForcedRatioBound's
+  // sums lose at most a few ulp of S, i.e. a relative few 1e-16 / m of m S for m >= 1e-6). HUGE_VAL
+  // (no cheap bound) for identical phase functions (c is cheap there), m < 1e-6 or a sum not > 0.
+  double CheapBoundFactor(const SumMax& sm) const {
+    const double m = t_.phase_.MinRatio();
+    if (t_.phase_.identical() || !(m >= 1e-6) || !(sm.sum > 0)) return HUGE_VAL;
+    return sm.max / (m * sm.sum) * (1.0 + 1e-6) * static_cast<double>(K_) / static_cast<double>(forced_exits_);
   }
 
   // One stage of the forced-exit roulette chain (file comment; forced_batch.h).

@@ -11,14 +11,18 @@
 #include <cmath>
 #include <cstdint>
 #include <cstring>
+#include <memory>
 #include <vector>
 
 #include "core/base/math.h"
 #include "core/base/rng.h"
 #include "core/base/vec3.h"
+#include "core/medium/phase.h"
+#include "core/thread/band_math.h"
 #include "core/thread/cylinder.h"
 #include "core/thread/forced_batch.h"
 #include "core/thread/forced_lattice.h"
+#include "core/thread/spectral_phase.h"
 #include "core/transport/direction.h"
 
 namespace weft::thread {
@@ -240,6 +244,38 @@ TEST(ForcedBatch, SurvivesExpDecidesAsTheExactBound) {
     for (double x : {0.0, -700.0, -745.0, -800.0, -HUGE_VAL}) {
       ExpectSameDecision(rng, c, x, std::exp(x), tau);
       ExpectSameDecision(rng, c, x, std::exp(x), tau * 1e-300);
+    }
+  }
+}
+
+TEST(ForcedBatch, CheapCollisionBoundIsAboveForcedRatioBound) {
+  // The tracer's O(1) bound on B0's factor (ThreadTracer::Path::CheapBoundFactor):
+  // ForcedRatioBound(r, a, ...) <= max_k a_k r_k / (m sum_k r_k) with m = MinRatio(), for phase
+  // tables of 3, 16 and 40 bands (group sizes 1 and 4) and random weights; m is the least of
+  // every RatioMin entry. Before the 1e-6 margin the tracer adds, the bound must already hold
+  // to within rounding (1e-12 here).
+  Rng rng(16);
+  for (size_t K : {3u, 16u, 40u}) {
+    std::vector<std::shared_ptr<const PhaseFunction>> phases;
+    for (size_t k = 0; k < K; ++k) phases.push_back(std::make_shared<HenyeyGreensteinPhase>(0.5 + 0.45 * k / K));
+    auto t = SpectralPhaseTable::Build(phases, 256);
+    ASSERT_TRUE(t.ok());
+    const double m = t->MinRatio();
+    ASSERT_GT(m, 0.0);
+    for (size_t h = 0; h < K; ++h)
+      for (size_t k = 0; k < K; ++k) ASSERT_LE(m, t->RatioMin(h)[k]);
+    std::vector<double> r(K), a(K);
+    for (int trial = 0; trial < 2000; ++trial) {
+      double sum = 0, mx = 0;
+      for (size_t k = 0; k < K; ++k) {
+        r[k] = std::exp(20 * rng.Uniform() - 10);
+        a[k] = trial % 5 == 0 ? 1.0 : std::exp(6 * rng.Uniform() - 3);
+        sum += r[k];
+        mx = std::max(mx, a[k] * r[k]);
+      }
+      const double exact = ForcedRatioBound(r.data(), a.data(), t->GroupRatioMin(), t->OwnGroupRatioMin(),
+                                            t->RatioGroupSize(), K);
+      ASSERT_LE(exact, mx / (m * sum) * (1 + 1e-12)) << K << " " << trial;
     }
   }
 }
