@@ -260,8 +260,18 @@ bool ExitBins::Find(const Pair& a, const Vec3& w, AxisBins* out) {
   // of its upper one (cross products = r sin(angle to the edge), r = |w_xy|); a bin narrower than
   // pi then holds w. Near the poles (r <= margin) the products cannot pass: exact.
   const int n = static_cast<int>(a.ux.size()) - 1;
-  int j = static_cast<int>(std::floor((ApproxAtan2(w.y, w.x) - a.phi0) * a.inv_dphi)) % n;
-  if (j < 0) j += n;
+  // j = floor(guess) mod n in [0, n): for a guess in [-n, 2n) (always, for phi edges starting within
+  // a turn of -pi) by a truncation and one wrap, without libm's floor and an integer division.
+  const double guess = (ApproxAtan2(w.y, w.x) - a.phi0) * a.inv_dphi;
+  int j;
+  if (guess >= -n && guess < 2 * n) {
+    j = static_cast<int>(guess);
+    if (j > guess) --j;
+    j = j < 0 ? j + n : j >= n ? j - n : j;
+  } else {
+    j = static_cast<int>(std::floor(guess)) % n;
+    if (j < 0) j += n;
+  }
   const double lo = a.ux[j] * w.y - a.uy[j] * w.x, hi = a.ux[j + 1] * w.y - a.uy[j + 1] * w.x;
   if (!(lo > kMargin && hi < -kMargin)) return false;
   out->t = static_cast<int>(count) - 1;
@@ -369,7 +379,7 @@ StatusOr<VolumeRun> RunBeam(const ThreadJob& job, const ThreadModel& model,
     }
   }
   // The table's sums in fixed point (see the tally below): 2^-28 and 2^-24 resolution.
-  constexpr double kQ1 = 268435456.0, kQ2 = 16777216.0;
+  constexpr double kQ1 = 268435456.0, kQ2 = 16777216.0, kInvQ1 = 1.0 / kQ1, kInvQ2 = 1.0 / kQ2;
   BeamState st;  // the loop's state (checkpoints: ThreadJob::on_beam_round)
   std::vector<long long>& S1 = st.s1;
   std::vector<long long>& S2 = st.s2;
@@ -414,7 +424,7 @@ StatusOr<VolumeRun> RunBeam(const ThreadJob& job, const ThreadModel& model,
     std::vector<double> scratch(6 * K), absorbed(K), pr(K), pt(K), pcross(n_cross * K), acc(K);
     std::vector<uint8_t> cross_used(n_cross);
     std::vector<uint64_t> rec_key;  // a record's cell << 32 | its index (its weights: rec_w)
-    std::vector<double> rec_w;
+    std::vector<double> rec_w;  // record i's band weights at [i K, (i + 1) K) (grown, never shrunk)
     const uint64_t count = BatchPhotons(round);
     for (uint64_t p = 0; p < count; ++p) {
       out.photons++;
@@ -442,7 +452,6 @@ StatusOr<VolumeRun> RunBeam(const ThreadJob& job, const ThreadModel& model,
       std::fill(pr.begin(), pr.end(), 0.0);
       std::fill(pt.begin(), pt.end(), 0.0);
       rec_key.clear();
-      rec_w.clear();
       const size_t ai = cross_bin(alpha);
       Vec3 d;
       if (cos_i > 0 && F < 1.0 && Refract(wi, n, n_h, &d)) {
@@ -489,9 +498,10 @@ StatusOr<VolumeRun> RunBeam(const ThreadJob& job, const ThreadModel& model,
                          __builtin_prefetch(tn + c, 1, 3);
                          rec_key.push_back(static_cast<uint64_t>(c) << 32 | rec_key.size());
                          const double xb = X_ph * boost;
-                         const size_t at = rec_w.size();
-                         rec_w.resize(at + K);
-                         for (size_t bnd = 0; bnd < K; ++bnd) rec_w[at + bnd] = xb * w[bnd];
+                         const size_t at = (rec_key.size() - 1) * K;
+                         if (rec_w.size() < at + K) rec_w.resize(2 * (at + K));
+                         double* __restrict dst = rec_w.data() + at;
+                         for (size_t bnd = 0; bnd < K; ++bnd) dst[bnd] = xb * w[bnd];
                        },
                        job.forced_exits, roulette);  // the tracer's pre-roulette (tracer.h)
       }
@@ -629,7 +639,9 @@ StatusOr<VolumeRun> RunBeam(const ThreadJob& job, const ThreadModel& model,
       for (size_t k = 0; k < K; ++k) {
         const size_t i = c * K + k, is = src * K + k;
         if (S1[is] == 0) continue;
-        const double s1 = f1 * static_cast<double>(S1[is]) / kQ1, s2 = f2 * static_cast<double>(S2[is]) / kQ2;
+        // f1 x / kQ: x f1 / kQ by the exact power of two (f1 = 1 / 4 or 1, kQ = 2^28, 2^24): the
+        // quotient's bits, without a division.
+        const double s1 = f1 * static_cast<double>(S1[is]) * kInvQ1, s2 = f2 * static_cast<double>(S2[is]) * kInvQ2;
         const double f = s1 / N * norm[c];
         const double var = std::max(0.0, s2 - s1 * s1 / N) / (N * (N - 1));
         const double s = std::sqrt(var) * norm[c];
