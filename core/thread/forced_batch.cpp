@@ -9,14 +9,7 @@
 namespace weft::thread {
 namespace {
 
-using vec4::Load4;
-using vec4::M4;
-using vec4::Splat4;
-using vec4::SqrtSse2;
-using vec4::V4;
-#if defined(__x86_64__)
-using vec4::SqrtAvx2;
-#endif
+using namespace vec4;  // the batch kernels' vector type and helpers
 
 constexpr vec4::Const4 kZero = vec4::Constant4(0.0), kOne = vec4::Constant4(1.0),
                       kInf = vec4::Constant4(HUGE_VAL);
@@ -117,30 +110,17 @@ WEFT_FORCED_BATCH_KERNEL([[gnu::target("avx2")]], Avx2, SqrtAvx2)
 #endif
 #undef WEFT_FORCED_BATCH_KERNEL
 
-internal::ForcedBatchKernel Pick() {
-#if defined(__x86_64__)
-  __builtin_cpu_init();
-  if (__builtin_cpu_supports("avx2")) return &Avx2ForcedBatchGeometry;
-#endif
-  return &PortableForcedBatchGeometry;
-}
-
 }  // namespace
 
 namespace internal {
 ForcedBatchKernel PortableForcedBatchKernel() { return &PortableForcedBatchGeometry; }
-ForcedBatchKernel Avx2ForcedBatchKernel() {
-#if defined(__x86_64__)
-  return __builtin_cpu_supports("avx2") ? &Avx2ForcedBatchGeometry : nullptr;
-#else
-  return nullptr;
-#endif
-}
+ForcedBatchKernel Avx2ForcedBatchKernel() { return WEFT_VEC4_PICK(&Avx2ForcedBatchGeometry, nullptr); }
 }  // namespace internal
 
 void ForcedBatchGeometry(const RotationFrame& f, const ForcedBatchWall& w, int n,
                          const direction_internal::AzimuthTable* az, ForcedBatch* b) {
-  static const internal::ForcedBatchKernel best = Pick();
+  static const internal::ForcedBatchKernel best =
+      WEFT_VEC4_PICK(&Avx2ForcedBatchGeometry, &PortableForcedBatchGeometry);
   best(f, w, n, az, b);
 }
 

@@ -9,13 +9,7 @@
 namespace weft::thread {
 namespace {
 
-using vec4::Load4;
-using vec4::M4;
-using vec4::SqrtSse2;
-using vec4::V4;
-#if defined(__x86_64__)
-using vec4::SqrtAvx2;
-#endif
+using namespace vec4;  // the batch kernels' vector type and helpers
 
 // SampleAt's solve within the sampled intervals (see there), 4 samples per vector: the same
 // operations lane by lane, both branches computed and the scalar code's choice selected.
@@ -59,13 +53,6 @@ WEFT_SOLVE_IN_INTERVALS([[gnu::target("avx2")]], Avx2, SqrtAvx2)
 
 using SolveKernel = void (*)(const double*, const double*, const double*, const double*, const double*,
                              const double*, const double*, double*, size_t);
-SolveKernel PickSolve() {
-#if defined(__x86_64__)
-  __builtin_cpu_init();
-  if (__builtin_cpu_supports("avx2")) return &Avx2SolveInIntervals;
-#endif
-  return &PortableSolveInIntervals;
-}
 
 }  // namespace
 
@@ -249,7 +236,7 @@ void SpectralPhaseTable::SampleBatch(size_t b, const double* u, size_t count, do
                                      uint32_t* lo) const {
   // SampleAt in three passes over up to 16 samples: the guide entries (prefetched, then the guessed
   // nodes), the searches and the interval's node fields gathered, then the solve in vectors.
-  static const SolveKernel solve = PickSolve();
+  static const SolveKernel solve = WEFT_VEC4_PICK(&Avx2SolveInIntervals, &PortableSolveInIntervals);
   constexpr size_t kChunk = 16;
   const size_t n = mus_.size();
   const SampleNode* nodes = &snodes_[b * n];

@@ -63,4 +63,22 @@ struct alignas(32) Const4 {
 }
 #endif
 
+// True when the CPU runs AVX2 (x86-64; false elsewhere).
+inline bool HasAvx2() {
+#if defined(__x86_64__)
+  __builtin_cpu_init();
+  return __builtin_cpu_supports("avx2");
+#else
+  return false;
+#endif
+}
+
 }  // namespace weft::thread::vec4
+
+// The AVX2 build of a kernel when the CPU has it, else `portable` (on other architectures the AVX2
+// builds do not exist, and the macro does not name them).
+#if defined(__x86_64__)
+#define WEFT_VEC4_PICK(avx2, portable) (::weft::thread::vec4::HasAvx2() ? (avx2) : (portable))
+#else
+#define WEFT_VEC4_PICK(avx2, portable) (portable)
+#endif
