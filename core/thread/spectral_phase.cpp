@@ -38,7 +38,7 @@ constexpr vec4::Const4 kZero = vec4::Constant4(0.0), kOne = vec4::Constant4(1.0)
       const V4 disc = zero < x ? x : zero;                                                        \
       const V4 s_q = (kTwo() * target) / (vv0 + SQRT(disc));                                 \
       V4 s = lin ? s_lin : s_q;                                                                   \
-      s = s < zero ? zero : (s > vdm ? vdm : s);       /* Clamp(s, 0, dm) */                      \
+      s = s > zero ? (s > vdm ? vdm : s) : zero;       /* Clamp(s, 0, dm), NaN -> 0 */            \
       V4 r = vm0 + s;                                                                             \
       r = r < mone ? mone : (r > one ? one : r);       /* Clamp(., -1, 1) */                      \
       vec4::Store4(mu + i, vc1 > vc0 ? r : vm0);       /* !(c1 > c0): the node's mu */             \
@@ -314,7 +314,8 @@ double SpectralPhaseTable::SampleAt(size_t b, double u, size_t* lo_out) const {
     const double disc = std::max(0.0, v0 * v0 + 4 * a * target);
     s = 2 * target / (v0 + std::sqrt(disc));
   }
-  return Clamp(sn.mu + Clamp(s, 0.0, dm), -1.0, 1.0);
+  // (0 / 0 when u lies on a node of zero density: the node itself.)
+  return Clamp(sn.mu + (s > 0 ? std::min(s, dm) : 0.0), -1.0, 1.0);
 }
 
 }  // namespace weft::thread

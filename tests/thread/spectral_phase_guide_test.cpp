@@ -8,6 +8,7 @@
 
 #include <gtest/gtest.h>
 
+#include "core/base/math.h"
 #include "core/base/rng.h"
 #include "core/medium/phase.h"
 #include "core/thread/spectral_phase.h"
@@ -132,6 +133,30 @@ TEST(SpectralPhaseGuide, SampleBatchAndRowsAtGiveSampleRowsBitForBit) {
       at += count;
     }
   }
+}
+
+TEST(SpectralPhaseGuide, ZeroDensityAtTheFirstNodeSamplesItAtUZero) {
+  // A density that vanishes at mu = -1 (p ~ 1 + mu): u = 0 lies on that node, where the solve's
+  // quadratic is 0 / 0; the sample is the node itself (the lattice of forced directions can
+  // give u = 0 exactly), in the scalar path and in SampleBatch's vectors.
+  struct Forward final : PhaseFunction {
+    double Eval(double mu) const override { return (1.0 + mu) / (4 * kPi); }
+    double SampleCosTheta(double) const override { return 0.0; }
+    double MeanCosine() const override { return 1.0 / 3.0; }
+    std::string ToString() const override { return "Forward"; }
+  };
+  auto t = SpectralPhaseTable::Build({std::make_shared<Forward>()});
+  ASSERT_TRUE(t.ok());
+  EXPECT_EQ(t->Sample(0, 0.0), -1.0);
+  double u[4] = {0.0, 1e-300, 0x1.0p-53, 0.5}, mu[4];
+  uint32_t lo[4];
+  t->SampleBatch(0, u, 4, mu, lo);
+  for (int i = 0; i < 4; ++i) {
+    EXPECT_TRUE(std::isfinite(mu[i])) << i;
+    EXPECT_EQ(mu[i], t->Sample(0, u[i])) << i;
+  }
+  EXPECT_EQ(mu[0], -1.0);
+  EXPECT_NEAR(mu[3], std::sqrt(2.0) - 1.0, 1e-3);  // CDF (1 + mu)^2 / 4 = 1/2
 }
 
 }  // namespace
