@@ -639,8 +639,8 @@ StatusOr<VolumeRun> RunBeam(const ThreadJob& job, const ThreadModel& model,
       for (size_t k = 0; k < K; ++k) {
         const size_t i = c * K + k, is = src * K + k;
         if (S1[is] == 0) continue;
-        // f1 x / kQ: x f1 / kQ by the exact power of two (f1 = 1 / 4 or 1, kQ = 2^28, 2^24): the
-        // quotient's bits, without a division.
+        // f1 x / kQ as f1 x times 1 / kQ: a scaling by an exact power of two either way (f1 = 1/4
+        // or 1, kQ = 2^28 or 2^24), so the quotient's bits without a division.
         const double s1 = f1 * static_cast<double>(S1[is]) * kInvQ1, s2 = f2 * static_cast<double>(S2[is]) * kInvQ2;
         const double f = s1 / N * norm[c];
         const double var = std::max(0.0, s2 - s1 * s1 / N) / (N * (N - 1));
