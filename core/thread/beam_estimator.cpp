@@ -155,32 +155,6 @@ double ApproxAtan2(double y, double x) {
   return y < 0 ? -r : r;
 }
 
-// a[k] += w[k] and b[k] += w[k] for k < n (a, b, w distinct); returns max w[k] (weights >= 0).
-// Two bands per SSE2 vector (each band's sums keep their order: the same bits as a scalar loop).
-double AddTwiceMax(const double* w, double* a, double* b, size_t n) {
-  typedef double V2 __attribute__((vector_size(16)));
-  V2 m = {0, 0};
-  size_t k = 0;
-  for (; k + 2 <= n; k += 2) {
-    V2 x, va, vb;
-    std::memcpy(&x, w + k, sizeof x);
-    std::memcpy(&va, a + k, sizeof va);
-    std::memcpy(&vb, b + k, sizeof vb);
-    va += x;
-    vb += x;
-    std::memcpy(a + k, &va, sizeof va);
-    std::memcpy(b + k, &vb, sizeof vb);
-    m = m < x ? x : m;
-  }
-  double wmax = std::max(m[0], m[1]);
-  for (; k < n; ++k) {
-    a[k] += w[k];
-    b[k] += w[k];
-    wmax = std::max(wmax, w[k]);
-  }
-  return wmax;
-}
-
 }  // namespace
 
 EdgeCounter::EdgeCounter(std::vector<double> e) : e_(std::move(e)) {
@@ -500,8 +474,7 @@ StatusOr<VolumeRun> RunBeam(const ThreadJob& job, const ThreadModel& model,
                          const double xb = X_ph * boost;
                          const size_t at = (rec_key.size() - 1) * K;
                          if (rec_w.size() < at + K) rec_w.resize(2 * (at + K));
-                         double* __restrict dst = rec_w.data() + at;
-                         for (size_t bnd = 0; bnd < K; ++bnd) dst[bnd] = xb * w[bnd];
+                         ScaleBands(rec_w.data() + at, w, xb, K);  // xb * w[bnd], 4 bands at a time
                        },
                        job.forced_exits, roulette);  // the tracer's pre-roulette (tracer.h)
       }

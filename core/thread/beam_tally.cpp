@@ -1,5 +1,6 @@
 #include "core/thread/beam_tally.h"
 
+#include <algorithm>
 #include <cstring>
 
 #if defined(__linux__)
@@ -20,6 +21,7 @@ typedef long long I4 __attribute__((vector_size(32)));
 alignas(32) constexpr double kTwo52[4] = {4503599627370496.0, 4503599627370496.0, 4503599627370496.0,
                                           4503599627370496.0};
 alignas(32) constexpr double kHalf[4] = {0.5, 0.5, 0.5, 0.5};
+alignas(32) constexpr double kZero[4] = {0.0, 0.0, 0.0, 0.0};
 
 template <class T>
 [[gnu::always_inline]] inline T LoadAs(const void* p) {
@@ -59,7 +61,34 @@ template <class T>
       StoreTo(s2 + i, LoadAs<I4>(s2 + i) + Trunc4(y2, two52));                                     \
     }                                                                                              \
     AddFixedPointScalar(s1 + i, s2 + i, v + i, q1, q2, n - i);                                     \
-  }
+  }                                                                                                \
+  TARGET double NAME##AddTwiceMaxKernel(const double* w, double* a, double* b, size_t n) {        \
+    const size_t n4 = n & ~size_t{3};                                                              \
+    V4 m = LoadAs<V4>(kZero);                                                                      \
+    size_t k = 0;                                                                                  \
+    for (; k < n4; k += 4) {                                                                       \
+      const V4 x = LoadAs<V4>(w + k);                                                              \
+      StoreTo(a + k, LoadAs<V4>(a + k) + x);                                                       \
+      StoreTo(b + k, LoadAs<V4>(b + k) + x);                                                       \
+      m = m < x ? x : m;                                                                           \
+    }                                                                                              \
+    double wmax = std::max(std::max(m[0], m[1]), std::max(m[2], m[3]));                            \
+    for (; k < n; ++k) {                                                                           \
+      a[k] += w[k];                                                                                \
+      b[k] += w[k];                                                                                \
+      wmax = std::max(wmax, w[k]);                                                                 \
+    }                                                                                              \
+    return wmax;                                                                                   \
+  }                                                                                                \
+  TARGET void NAME##ScaleBandsKernel(double* dst, const double* w, double s, size_t n) {          \
+    const size_t n4 = n & ~size_t{3};                                                              \
+    const V4 vs = V4{s, s, s, s};                                                                  \
+    size_t k = 0;                                                                                  \
+    for (; k < n4; k += 4) StoreTo(dst + k, vs * LoadAs<V4>(w + k));                               \
+    for (; k < n; ++k) dst[k] = s * w[k];                                                          \
+  }                                                                                                \
+  const TallyKernels k##NAME##Kernels = {NAME##AddFixedKernel, NAME##AddTwiceMaxKernel,          \
+                                         NAME##ScaleBandsKernel};
 
 WEFT_TALLY_KERNELS(, Portable)
 #if defined(__x86_64__)
@@ -67,25 +96,32 @@ WEFT_TALLY_KERNELS([[gnu::target("avx2")]], Avx2)
 #endif
 #undef WEFT_TALLY_KERNELS
 
-AddFixedPointFn Pick() {
+const TallyKernels* Pick() {
 #if defined(__x86_64__)
   __builtin_cpu_init();
-  if (__builtin_cpu_supports("avx2")) return Avx2AddFixedKernel;
+  if (__builtin_cpu_supports("avx2")) return &kAvx2Kernels;
 #endif
-  return PortableAddFixedKernel;
+  return &kPortableKernels;
+}
+
+// A function-local static: safe whatever the order of static initialisation.
+const TallyKernels& Best() {
+  static const TallyKernels* const best = Pick();
+  return *best;
 }
 
 }  // namespace
 
 void AddFixedPoint(long long* s1, long long* s2, const double* v, double q1, double q2, size_t n) {
-  static const AddFixedPointFn best = Pick();
-  best(s1, s2, v, q1, q2, n);
+  Best().add_fixed_point(s1, s2, v, q1, q2, n);
 }
+double AddTwiceMax(const double* w, double* a, double* b, size_t n) { return Best().add_twice_max(w, a, b, n); }
+void ScaleBands(double* dst, const double* w, double s, size_t n) { Best().scale_bands(dst, w, s, n); }
 
-AddFixedPointFn PortableAddFixedPoint() { return PortableAddFixedKernel; }
-AddFixedPointFn Avx2AddFixedPoint() {
+const TallyKernels& PortableTallyKernels() { return kPortableKernels; }
+const TallyKernels* Avx2TallyKernels() {
 #if defined(__x86_64__)
-  return __builtin_cpu_supports("avx2") ? Avx2AddFixedKernel : nullptr;
+  return __builtin_cpu_supports("avx2") ? &kAvx2Kernels : nullptr;
 #else
   return nullptr;
 #endif

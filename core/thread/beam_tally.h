@@ -35,11 +35,24 @@ inline void AddFixedPointScalar(long long* s1, long long* s2, const double* v, d
   }
 }
 
+// A record's per-band work, 4 bands per vector (the same dispatch): AddTwiceMax: a[k] += w[k] and
+// b[k] += w[k] for k < n (a, b, w distinct), returns max w[k] (w >= 0 and not NaN: the max of such
+// values is one value whatever the order they are compared in, so the scalar loop's); ScaleBands:
+// dst[k] = s * w[k]. Every band gets the scalar loop's one IEEE operation.
+double AddTwiceMax(const double* w, double* a, double* b, size_t n);
+void ScaleBands(double* dst, const double* w, double s, size_t n);
+
 using AddFixedPointFn = void (*)(long long*, long long*, const double*, double, double, size_t);
-// For the test that the builds agree: the baseline kernel and the AVX2 one (nullptr when the CPU or
-// the architecture has none).
-AddFixedPointFn PortableAddFixedPoint();
-AddFixedPointFn Avx2AddFixedPoint();
+using AddTwiceMaxFn = double (*)(const double*, double*, double*, size_t);
+using ScaleBandsFn = void (*)(double*, const double*, double, size_t);
+struct TallyKernels {
+  AddFixedPointFn add_fixed_point;
+  AddTwiceMaxFn add_twice_max;
+  ScaleBandsFn scale_bands;
+};
+// The baseline kernels and the AVX2 ones (nullptr when the CPU or the architecture has none).
+const TallyKernels& PortableTallyKernels();
+const TallyKernels* Avx2TallyKernels();
 
 // Asks for transparent huge pages over [p, p + bytes) (the 2 MB pages inside it); no-op elsewhere.
 void AdviseHugePages(void* p, size_t bytes);

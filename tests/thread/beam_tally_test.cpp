@@ -1,7 +1,9 @@
 // The beam estimator's tally kernels (core/thread/beam_tally.h, estimators.h): the vector
 // fixed-point adds against the scalar loop (every build, every length, values near the rounding
-// points and beyond the vector range), the table-driven edge count against the binary search, and
-// the run's error (formed in the pass that forms the values) against EnergyWeightedError.
+// points and beyond the vector range), the record kernels (AddTwiceMax, ScaleBands) against
+// theirs, the table-driven edge count against the binary search, and the run's error (formed in
+// the pass that forms the values) against EnergyWeightedError.
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <limits>
@@ -38,8 +40,8 @@ double TallyValue(Rng& rng) {
 }
 
 TEST(BeamTally, FixedPointAddsEqualTheScalarLoopInEveryBuild) {
-  std::vector<AddFixedPointFn> fns = {PortableAddFixedPoint(), AddFixedPoint};
-  if (Avx2AddFixedPoint()) fns.push_back(Avx2AddFixedPoint());
+  std::vector<AddFixedPointFn> fns = {PortableTallyKernels().add_fixed_point, AddFixedPoint};
+  if (Avx2TallyKernels()) fns.push_back(Avx2TallyKernels()->add_fixed_point);
   Rng rng(21, 0, 0);
   for (int trial = 0; trial < 4000; ++trial) {
     const size_t n = trial % 41;  // 0 .. 40 bands: every tail length
@@ -65,6 +67,41 @@ TEST(BeamTally, FixedPointAddsEqualTheScalarLoopInEveryBuild) {
   AddFixedPointScalar(&s1, &s2, &v, kQ1, kQ2, 1);
   EXPECT_EQ(s1, 2);
   EXPECT_EQ(s2, 0);
+}
+
+// AddTwiceMax and ScaleBands: the scalar loops' sums, products and max, bit for bit.
+TEST(BeamTally, RecordKernelsEqualTheScalarLoops) {
+  std::vector<const TallyKernels*> ks = {&PortableTallyKernels()};
+  if (Avx2TallyKernels()) ks.push_back(Avx2TallyKernels());
+  Rng rng(23, 0, 0);
+  for (int trial = 0; trial < 4000; ++trial) {
+    const size_t n = trial % 41;
+    std::vector<double> w(n), a0(n), b0(n);
+    for (size_t i = 0; i < n; ++i) {
+      w[i] = trial % 7 == 0 ? 0.0 : TallyValue(rng);  // all-zero records too
+      a0[i] = rng.Uniform();
+      b0[i] = rng.Uniform() * 1e-3;
+    }
+    std::vector<double> ra = a0, rb = b0, rs(n);
+    double rmax = 0;
+    for (size_t i = 0; i < n; ++i) {
+      ra[i] += w[i];
+      rb[i] += w[i];
+      rmax = std::max(rmax, w[i]);
+      rs[i] = 0.37 * w[i];
+    }
+    for (size_t f = 0; f <= ks.size(); ++f) {
+      const AddTwiceMaxFn add = f < ks.size() ? ks[f]->add_twice_max : AddTwiceMax;
+      const ScaleBandsFn scale = f < ks.size() ? ks[f]->scale_bands : ScaleBands;
+      std::vector<double> a = a0, b = b0, s(n, -1.0);
+      const double m = add(w.data(), a.data(), b.data(), n);
+      scale(s.data(), w.data(), 0.37, n);
+      ASSERT_EQ(0, std::memcmp(a.data(), ra.data(), n * sizeof(double))) << "kernel " << f << " n " << n;
+      ASSERT_EQ(0, std::memcmp(b.data(), rb.data(), n * sizeof(double))) << "kernel " << f << " n " << n;
+      ASSERT_EQ(0, std::memcmp(s.data(), rs.data(), n * sizeof(double))) << "kernel " << f << " n " << n;
+      ASSERT_EQ(0, std::memcmp(&m, &rmax, sizeof m)) << "kernel " << f << " n " << n;
+    }
+  }
 }
 
 void ExpectSameCount(const EdgeCounter& e, double z) {
