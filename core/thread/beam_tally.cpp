@@ -7,69 +7,70 @@
 #include <sys/mman.h>
 #endif
 
-// The 32-byte vector types are only passed between always-inlined helpers (no ABI crossing).
-#pragma GCC diagnostic ignored "-Wpsabi"
+#include "core/thread/vec4.h"
 
 namespace weft::thread::internal {
 namespace {
 
-typedef double V4 __attribute__((vector_size(32)));
-typedef long long I4 __attribute__((vector_size(32)));
+using vec4::Const4;
+using vec4::Load4;
+using vec4::M4;
+using vec4::Store4;
+using vec4::V4;
 
-// Vector constants from memory (not built in registers: valgrind 3.19 cannot run some of the lane
-// moves GCC uses for those, see band_math.cpp).
-alignas(32) constexpr double kTwo52[4] = {4503599627370496.0, 4503599627370496.0, 4503599627370496.0,
-                                          4503599627370496.0};
-alignas(32) constexpr double kHalf[4] = {0.5, 0.5, 0.5, 0.5};
-alignas(32) constexpr double kZero[4] = {0.0, 0.0, 0.0, 0.0};
+constexpr Const4 kTwo52 = vec4::Constant4(4503599627370496.0), kHalf = vec4::Constant4(0.5),
+                 kZero = vec4::Constant4(0.0);
 
-template <class T>
-[[gnu::always_inline]] inline T LoadAs(const void* p) {
-  T v;
+[[gnu::always_inline]] inline M4 LoadM4(const long long* p) {
+  M4 v;
   std::memcpy(&v, p, sizeof(v));
   return v;
 }
-template <class T>
-[[gnu::always_inline]] inline void StoreTo(void* p, const T& v) {
+[[gnu::always_inline]] inline void StoreM4(long long* p, const M4& v) {
   std::memcpy(p, &v, sizeof(v));
+}
+[[gnu::always_inline]] inline M4 BitsOf(const V4& x) {
+  M4 m;
+  std::memcpy(&m, &x, sizeof(m));
+  return m;
 }
 
 // trunc(y) of 4 lanes, given that every lane is in [0, 2^52) (see the header).
-[[gnu::always_inline]] inline I4 Trunc4(const V4& y, const V4& two52) {
+[[gnu::always_inline]] inline M4 Trunc4(const V4& y, const V4& two52) {
   const V4 t = y + two52;
-  const I4 r = LoadAs<I4>(&t) - LoadAs<I4>(&two52);  // rint(y)
-  const V4 rd = t - two52;                            // rint(y) as a double (exact)
-  return r + (rd > y);                                // the mask is -1 where rint(y) > y
+  const M4 r = BitsOf(t) - BitsOf(two52);  // rint(y)
+  const V4 rd = t - two52;                 // rint(y) as a double (exact)
+  return r + (rd > y);                     // the mask is -1 where rint(y) > y
 }
 
-#define WEFT_TALLY_KERNELS(TARGET, NAME)                                                            \
-  TARGET void NAME##AddFixedKernel(long long* s1, long long* s2, const double* v, double q1,        \
+#define WEFT_TALLY_KERNELS(TARGET, NAME)                                                           \
+  TARGET void NAME##AddFixedKernel(long long* s1, long long* s2, const double* v, double q1,       \
                                   double q2, size_t n) {                                           \
     const size_t n4 = n & ~size_t{3};                                                              \
-    const V4 two52 = LoadAs<V4>(kTwo52), half = LoadAs<V4>(kHalf);                                 \
-    const V4 vq1 = V4{q1, q1, q1, q1}, vq2 = V4{q2, q2, q2, q2};                                   \
+    const V4 two52 = kTwo52(), half = kHalf();                                                     \
+    const V4 vq1 = vec4::Splat4(q1), vq2 = vec4::Splat4(q2);                                       \
     size_t i = 0;                                                                                  \
     for (; i < n4; i += 4) {                                                                       \
-      const V4 x = LoadAs<V4>(v + i);                                                              \
+      const V4 x = Load4(v + i);                                                                   \
       const V4 y1 = x * vq1 + half, y2 = x * x * vq2 + half;                                       \
-      const I4 ok = (y1 >= 0.0) & (y1 < two52) & (y2 >= 0.0) & (y2 < two52);                       \
+      const M4 ok = (y1 >= 0.0) & (y1 < two52) & (y2 >= 0.0) & (y2 < two52);                       \
       if ((ok[0] & ok[1] & ok[2] & ok[3]) == 0) {                                                  \
         AddFixedPointScalar(s1 + i, s2 + i, v + i, q1, q2, 4);                                     \
         continue;                                                                                  \
       }                                                                                            \
-      StoreTo(s1 + i, LoadAs<I4>(s1 + i) + Trunc4(y1, two52));                                     \
-      StoreTo(s2 + i, LoadAs<I4>(s2 + i) + Trunc4(y2, two52));                                     \
+      StoreM4(s1 + i, LoadM4(s1 + i) + Trunc4(y1, two52));                                         \
+      StoreM4(s2 + i, LoadM4(s2 + i) + Trunc4(y2, two52));                                         \
     }                                                                                              \
     AddFixedPointScalar(s1 + i, s2 + i, v + i, q1, q2, n - i);                                     \
   }                                                                                                \
-  TARGET double NAME##AddTwiceMaxKernel(const double* w, double* a, double* b, size_t n) {        \
+  TARGET double NAME##AddTwiceMaxKernel(const double* w, double* a, double* b, size_t n) {         \
     const size_t n4 = n & ~size_t{3};                                                              \
-    V4 m = LoadAs<V4>(kZero);                                                                      \
+    V4 m = kZero();                                                                                \
     size_t k = 0;                                                                                  \
     for (; k < n4; k += 4) {                                                                       \
-      const V4 x = LoadAs<V4>(w + k);                                                              \
-      StoreTo(a + k, LoadAs<V4>(a + k) + x);                                                       \
-      StoreTo(b + k, LoadAs<V4>(b + k) + x);                                                       \
+      const V4 x = Load4(w + k);                                                                   \
+      Store4(a + k, Load4(a + k) + x);                                                             \
+      Store4(b + k, Load4(b + k) + x);                                                             \
       m = m < x ? x : m;                                                                           \
     }                                                                                              \
     double wmax = std::max(std::max(m[0], m[1]), std::max(m[2], m[3]));                            \
@@ -80,14 +81,14 @@ template <class T>
     }                                                                                              \
     return wmax;                                                                                   \
   }                                                                                                \
-  TARGET void NAME##ScaleBandsKernel(double* dst, const double* w, double s, size_t n) {          \
+  TARGET void NAME##ScaleBandsKernel(double* dst, const double* w, double s, size_t n) {           \
     const size_t n4 = n & ~size_t{3};                                                              \
-    const V4 vs = V4{s, s, s, s};                                                                  \
+    const V4 vs = vec4::Splat4(s);                                                                 \
     size_t k = 0;                                                                                  \
-    for (; k < n4; k += 4) StoreTo(dst + k, vs * LoadAs<V4>(w + k));                               \
+    for (; k < n4; k += 4) Store4(dst + k, vs * Load4(w + k));                                     \
     for (; k < n; ++k) dst[k] = s * w[k];                                                          \
   }                                                                                                \
-  const TallyKernels k##NAME##Kernels = {NAME##AddFixedKernel, NAME##AddTwiceMaxKernel,          \
+  const TallyKernels k##NAME##Kernels = {NAME##AddFixedKernel, NAME##AddTwiceMaxKernel,            \
                                          NAME##ScaleBandsKernel};
 
 WEFT_TALLY_KERNELS(, Portable)
@@ -96,17 +97,10 @@ WEFT_TALLY_KERNELS([[gnu::target("avx2")]], Avx2)
 #endif
 #undef WEFT_TALLY_KERNELS
 
-const TallyKernels* Pick() {
-#if defined(__x86_64__)
-  __builtin_cpu_init();
-  if (__builtin_cpu_supports("avx2")) return &kAvx2Kernels;
-#endif
-  return &kPortableKernels;
-}
-
-// A function-local static: safe whatever the order of static initialisation.
+// The CPU's best, picked once (a function-local static: safe whatever the order of static
+// initialisation).
 const TallyKernels& Best() {
-  static const TallyKernels* const best = Pick();
+  static const TallyKernels* const best = WEFT_VEC4_PICK(&kAvx2Kernels, &kPortableKernels);
   return *best;
 }
 
@@ -115,17 +109,15 @@ const TallyKernels& Best() {
 void AddFixedPoint(long long* s1, long long* s2, const double* v, double q1, double q2, size_t n) {
   Best().add_fixed_point(s1, s2, v, q1, q2, n);
 }
-double AddTwiceMax(const double* w, double* a, double* b, size_t n) { return Best().add_twice_max(w, a, b, n); }
-void ScaleBands(double* dst, const double* w, double s, size_t n) { Best().scale_bands(dst, w, s, n); }
+double AddTwiceMax(const double* w, double* a, double* b, size_t n) {
+  return Best().add_twice_max(w, a, b, n);
+}
+void ScaleBands(double* dst, const double* w, double s, size_t n) {
+  Best().scale_bands(dst, w, s, n);
+}
 
 const TallyKernels& PortableTallyKernels() { return kPortableKernels; }
-const TallyKernels* Avx2TallyKernels() {
-#if defined(__x86_64__)
-  return __builtin_cpu_supports("avx2") ? &kAvx2Kernels : nullptr;
-#else
-  return nullptr;
-#endif
-}
+const TallyKernels* Avx2TallyKernels() { return WEFT_VEC4_PICK(&kAvx2Kernels, nullptr); }
 
 void AdviseHugePages(void* p, size_t bytes) {
 #if defined(__linux__) && defined(MADV_HUGEPAGE)

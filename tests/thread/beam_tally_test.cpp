@@ -15,6 +15,7 @@
 #include "core/base/rng.h"
 #include "core/thread/beam_tally.h"
 #include "core/thread/estimators.h"
+#include "tests/thread/beam_test_job.h"
 #include "tests/thread/thread_test_util.h"
 
 namespace weft::thread::internal {
@@ -152,14 +153,7 @@ TEST(BeamTally, EdgeCounterTableAgreesWithTheBinarySearch) {
 // values: the last progress report (after the last round) gives the result's volume error bit for
 // bit, with the error formed every round (progress) and, for a second job, only at the end.
 TEST(BeamTally, RunErrorIsTheEnergyWeightedErrorOfTheTable) {
-  ThreadJob job;
-  job.model.radius_um = 40;
-  job.model.bands = {testing::HgBand(450, 0.1, 0.01, 0.6), testing::HgBand(650, 0.05, 0.001, 0.3)};
-  job.grid = BrdfGrid::ThreadGrid(3, 8);
-  job.accuracy.photons = 6000;
-  job.photons_per_batch = 256;
-  job.strata = 8;  // 3 rounds
-  job.forced_exits = 4;
+  ThreadJob job = testing::SmallForcedBeamJob(6000);  // 3 rounds
   job.threads = 2;
   std::vector<double> errors;
   job.progress = [&](const ThreadProgress& p) { errors.push_back(p.error); };

@@ -9,6 +9,7 @@
 #include "core/base/math.h"
 #include "core/base/rng.h"
 #include "core/thread/estimators.h"
+#include "tests/thread/beam_test_job.h"
 #include "tests/thread/thread_test_util.h"
 
 namespace weft::thread::internal {
@@ -136,14 +137,7 @@ TEST(ExitBins, WideOrNonUniformPhiBinsFallBackToExact) {
 // Private per-worker tables (threads > 1) and the shared one (1 thread): the same bits, with
 // forced exits and tally roulette (many records per photon, several rounds).
 TEST(BeamTables, OneTwoAndThreeThreadsBitIdentical) {
-  ThreadJob job;
-  job.model.radius_um = 40;
-  job.model.bands = {testing::HgBand(450, 0.1, 0.01, 0.6), testing::HgBand(650, 0.05, 0.001, 0.3)};
-  job.grid = BrdfGrid::ThreadGrid(3, 8);
-  job.accuracy.photons = 12000;
-  job.photons_per_batch = 256;
-  job.strata = 8;
-  job.forced_exits = 4;
+  ThreadJob job = testing::SmallForcedBeamJob(12000);
   job.tally_roulette = 0.05;
   std::vector<ThreadResult> r;
   for (int threads : {1, 2, 3}) {
