@@ -34,15 +34,21 @@ TEST(ForcedLattice, GeneratorIsTheMaximinOne) {
     EXPECT_EQ(std::gcd(static_cast<int>(g), m), 1) << m;
     const double d = LatticeMinDistance(m, g);
     for (int h = 1; h < m; ++h) {
-      if (std::gcd(h, m) == 1) EXPECT_LE(LatticeMinDistance(m, static_cast<uint32_t>(h)), d * (1 + 1e-12)) << m << " " << h;
+      if (std::gcd(h, m) == 1) {
+        EXPECT_LE(LatticeMinDistance(m, static_cast<uint32_t>(h)), d * (1 + 1e-12)) << m << " " << h;
+      }
     }
     // Against the densest packing of m points on the unit torus (hexagonal: sqrt(2 / (sqrt 3 m)),
     // an upper bound): 0.54-0.98 of it here for m = 3..64 (small m with few generators lowest), and
     // far from the worst generator (g = 1: all points on the diagonal, sqrt 2 / m apart).
     const double hex = std::sqrt(2 / (std::sqrt(3.0) * m));
     EXPECT_LE(d, hex * (1 + 1e-12)) << m;
-    if (m >= 3) EXPECT_GT(d, 0.5 * hex) << m;
-    if (m >= 16) EXPECT_GT(d, 2 * LatticeMinDistance(m, 1)) << m;
+    if (m >= 3) {
+      EXPECT_GT(d, 0.5 * hex) << m;
+    }
+    if (m >= 16) {
+      EXPECT_GT(d, 2 * LatticeMinDistance(m, 1)) << m;
+    }
   }
   EXPECT_GT(LatticeMinDistance(64, 19), 0.88 * std::sqrt(2 / (std::sqrt(3.0) * 64)));
   EXPECT_EQ(LatticeGenerator(0), 0u);
