@@ -89,6 +89,8 @@ void EncodeEngine(CanonicalEncoder& e, const thread::ThreadJob& j) {
       .Bool("fold_symmetries", j.fold_symmetries)
       .Int("forced_exits", j.forced_exits)
       .Bool("forced_lattice", j.forced_lattice)
+      .Double("tally_roulette", j.tally_roulette)
+      .Bool("beam_importance", j.beam_importance)
       .Int("hero_pilot", j.hero_pilot)
       .Int("hero_weights", static_cast<int64_t>(j.hero_weights.size()));
   for (double w : j.hero_weights) e.Double("hero_weight", w);
