@@ -16,6 +16,8 @@
 #include <immintrin.h>
 #endif
 
+#include "core/base/cpu.h"
+
 #pragma GCC diagnostic ignored "-Wpsabi"
 
 namespace weft::thread::vec4 {
@@ -63,15 +65,8 @@ struct alignas(32) Const4 {
 }
 #endif
 
-// True when the CPU runs AVX2 (x86-64; false elsewhere).
-inline bool HasAvx2() {
-#if defined(__x86_64__)
-  __builtin_cpu_init();
-  return __builtin_cpu_supports("avx2");
-#else
-  return false;
-#endif
-}
+// True when the CPU runs AVX2 (core/base/cpu.h).
+inline bool HasAvx2() { return CpuHasAvx2(); }
 
 }  // namespace weft::thread::vec4
 

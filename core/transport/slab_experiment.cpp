@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstdio>
 
+#include "core/base/cpu.h"
 #include "core/base/math.h"
 #include "core/medium/phase.h"
 #include "core/transport/runner.h"
@@ -241,15 +242,6 @@ void WalkLanesPortable(const SlabGeometry& slab, SlabLane* const* lanes, Rng* rn
   WalkX4(slab, lanes, rngs, max_steps);
 }
 #endif
-
-bool CpuHasAvx2() {
-#if defined(__x86_64__)
-  __builtin_cpu_init();
-  return __builtin_cpu_supports("avx2");
-#else
-  return false;
-#endif
-}
 
 WalkLanesFn PickWalkLanes(slab_internal::Isa isa) {
 #if defined(__x86_64__)
