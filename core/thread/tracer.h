@@ -473,7 +473,7 @@ class ThreadTracer::Path {
         lim0 = b0;
       } else {
         c = ForcedBoundFactor();
-        if (!Survives(rng, c * e0, &lim0)) {
+        if (!RouletteSurvives(rng, c * e0, &lim0)) {
           counters_->forced_skipped++;
           return;
         }
@@ -529,7 +529,7 @@ class ThreadTracer::Path {
           k.hit = geom.ExitAt(p, k.fd, fb.t[i]);
           k.inv_eta = k.hit.n_outside / geom.n_inside();
           k.F = FresnelDielectric(std::abs(Dot(k.fd, k.hit.n)), k.inv_eta);
-          if (k.F >= 1.0 || !Survives(rng, b1a * (1.0 - k.F), &k.lim)) continue;
+          if (k.F >= 1.0 || !RouletteSurvives(rng, b1a * (1.0 - k.F), &k.lim)) continue;
           k.i = i;
           mu[i] = fb.mu[i];
           t_.phase_.PrefetchRows(lo[i]);
@@ -548,7 +548,7 @@ class ThreadTracer::Path {
           k.inv_eta = k.hit.n_outside / geom.n_inside();
           k.F = FresnelDielectric(std::abs(Dot(k.fd, k.hit.n)), k.inv_eta);
           if (k.F >= 1.0) continue;
-          if (!Survives(rng, c * (1.0 - k.F) * std::exp(-t_.sigma_t_min_ * k.hit.t), &k.lim)) continue;
+          if (!RouletteSurvives(rng, c * (1.0 - k.F) * std::exp(-t_.sigma_t_min_ * k.hit.t), &k.lim)) continue;
           k.i = i;
           t_.phase_.PrefetchRows(lo[i]);
           ++nk;
@@ -597,9 +597,6 @@ class ThreadTracer::Path {
     return sm.max / (m * sm.sum) * (1.0 + 1e-6) * static_cast<double>(K_) / static_cast<double>(forced_exits_);
   }
 
-  // One stage of the forced-exit roulette chain (file comment; forced_batch.h).
-  static bool Survives(Rng& rng, double bound, double* lim) { return RouletteSurvives(rng, bound, lim); }
-
   // The geometry whose forced directions go through forced_batch.h's vector kernel: the thread's
   // own wall (the cylinder of radius R about z, one outside index).
   template <class G>
@@ -641,7 +638,7 @@ class ThreadTracer::Path {
     if (lim > 0) {
       // w_k = a_k rf_k e^{-sigma_t,k t} scale <= max_k(a_k rf_k) e^{-sigma_t,min t} scale.
       const double e = exp_t >= 0 ? exp_t : std::exp(-t_.sigma_t_min_ * ft);
-      if (!Survives(rng, sm.max * e * scale, &lim)) return;
+      if (!RouletteSurvives(rng, sm.max * e * scale, &lim)) return;
       if (lim < forced_roulette_) scale *= forced_roulette_ / lim;
     }
     Vec3 fwo;
