@@ -13,20 +13,21 @@ using namespace vec4;  // the batch kernels' vector type and helpers
 
 // SampleAt's solve within the sampled intervals (see there), 4 samples per vector: the same
 // operations lane by lane, both branches computed and the scalar code's choice selected.
-// In: u and the interval's node fields (cdf c0, cdf_next c1, v, a, dm, mu), n4 a multiple of 4.
+// In: u and the interval's ends (cdf c0, c1, density v0, v1, mu m0, m1), n4 a multiple of 4.
 constexpr vec4::Const4 kZero = vec4::Constant4(0.0), kOne = vec4::Constant4(1.0),
                       kMinusOne = vec4::Constant4(-1.0), kTwoPi4 = vec4::Constant4(kTwoPi),
                       kTiny = vec4::Constant4(1e-300), kLinear = vec4::Constant4(1e-12),
-                      kFour = vec4::Constant4(4.0), kTwo = vec4::Constant4(2.0);
+                      kFour = vec4::Constant4(4.0), kTwo = vec4::Constant4(2.0), kHalf = vec4::Constant4(0.5);
 
 #define WEFT_SOLVE_IN_INTERVALS(TARGET, NAME, SQRT)                                                \
   TARGET void NAME##SolveInIntervals(const double* u, const double* c0, const double* c1,         \
-                                     const double* v0, const double* a, const double* dm,          \
-                                     const double* m0, double* mu, size_t n4) {                    \
+                                     const double* v0, const double* v1, const double* m0,         \
+                                     const double* m1, double* mu, size_t n4) {                    \
     const V4 zero = kZero(), one = kOne(), mone = kMinusOne();                                    \
     for (size_t i = 0; i < n4; i += 4) {                                                          \
-      const V4 vc0 = Load4(c0 + i), vc1 = Load4(c1 + i), vv0 = Load4(v0 + i), va = Load4(a + i);  \
-      const V4 vdm = Load4(dm + i), vm0 = Load4(m0 + i);                                          \
+      const V4 vc0 = Load4(c0 + i), vc1 = Load4(c1 + i), vv0 = Load4(v0 + i);                     \
+      const V4 vm0 = Load4(m0 + i), vdm = Load4(m1 + i) - vm0;                                    \
+      const V4 va = (kHalf() * (Load4(v1 + i) - vv0)) / vdm;                                      \
       const V4 target = (Load4(u + i) - vc0) / kTwoPi4();                                    \
       /* std::abs(a) dm < 1e-12 std::max(v0, 1e-300): the linear case */                         \
       const V4 absa = va < zero ? -va : va;                                                       \
@@ -130,19 +131,9 @@ StatusOr<SpectralPhaseTable> SpectralPhaseTable::Build(
       t.cdf_guide_[b * (kCdfGuide + 1) + j] = static_cast<uint32_t>(std::upper_bound(cdf, cdf + n, u) - cdf);
     }
   }
-  t.snodes_.resize(nb * n);
+  t.cnodes_.resize(nb * n);
   for (size_t b = 0; b < nb; ++b) {
-    for (size_t i = 0; i < n; ++i) {
-      SampleNode& sn = t.snodes_[b * n + i];
-      sn.cdf = t.cdf_[b * n + i];
-      sn.v = t.values_[i * nb + b];
-      sn.mu = t.mus_[i];
-      if (i + 1 < n) {
-        sn.cdf_next = t.cdf_[b * n + i + 1];
-        sn.dm = t.mus_[i + 1] - t.mus_[i];
-        sn.a = 0.5 * (t.values_[(i + 1) * nb + b] - sn.v) / sn.dm;
-      }
-    }
+    for (size_t i = 0; i < n; ++i) t.cnodes_[b * n + i] = {t.cdf_[b * n + i], t.values_[i * nb + b]};
   }
   // Ratio bounds (see the header): the least v_k / v_h over the nodes with v_h > 0 (a node with
   // v_h = 0 bounds nothing: the ratio is unbounded above there, or both vanish and the adjacent
@@ -225,57 +216,65 @@ double SpectralPhaseTable::SampleRows(size_t b, double u, Rows* rows) const {
 }
 
 SpectralPhaseTable::Rows SpectralPhaseTable::RowsAt(size_t b, double mu, size_t lo) const {
-  const SampleNode* sn = &snodes_[b * mus_.size() + lo];
-  if (mu >= sn[0].mu && mu <= sn[1].mu) {
-    return {&values_[lo * bands_], &values_[(lo + 1) * bands_], (mu - sn[0].mu) / sn[0].dm};
-  }
+  const double m0 = mus_[lo], m1 = mus_[lo + 1];
+  if (mu >= m0 && mu <= m1) return {&values_[lo * bands_], &values_[(lo + 1) * bands_], (mu - m0) / (m1 - m0)};
   return Locate(mu);
 }
 
 void SpectralPhaseTable::SampleBatch(size_t b, const double* u, size_t count, double* mu,
                                      uint32_t* lo) const {
-  // SampleAt in three passes over up to 16 samples: the guide entries (prefetched, then the guessed
-  // nodes), the searches and the interval's node fields gathered, then the solve in vectors.
+  // SampleAt in passes over up to 16 samples: their guide lines prefetched (guide_nodes_, see the
+  // header), then each sample's interval and node fields from its line (a search of the bin's
+  // range in the CDF only when u is at or beyond the bin's first node), then the solve in vectors.
   static const SolveKernel solve = WEFT_VEC4_PICK(&Avx2SolveInIntervals, &PortableSolveInIntervals);
   constexpr size_t kChunk = 16;
   const size_t n = mus_.size();
-  const SampleNode* nodes = &snodes_[b * n];
+  const CdfNode* nodes = &cnodes_[b * n];
+  const double* mus = mus_.data();
   const uint32_t* guide = &cdf_guide_[b * (kCdfGuide + 1)];
   for (size_t at = 0; at < count; at += kChunk) {
     const size_t m = std::min(kChunk, count - at), m4 = (m + 3) & ~size_t{3};
     const double* uu = u + at;
-    uint32_t bin[kChunk];
+    uint32_t bin[kChunk], first[kChunk];
     for (size_t i = 0; i < m; ++i) {
       bin[i] = static_cast<uint32_t>(GuideBin(uu[i]));
       __builtin_prefetch(&guide[bin[i]]);
     }
     for (size_t i = 0; i < m; ++i) {
+      // The interval of the bin's start, g0 - 1 clamped (GuessedNode): the sample's unless u is
+      // at or beyond the CDF at g0, the first node the bin holds.
       const uint32_t g = guide[bin[i]];
-      __builtin_prefetch(&nodes[g == 0 ? 0 : std::min<size_t>(g - 1, n - 2)]);
+      first[i] = static_cast<uint32_t>(g == 0 ? 0 : std::min<size_t>(g - 1, n - 2));
+      __builtin_prefetch(&nodes[first[i]]);
+      __builtin_prefetch(&nodes[first[i] + 1]);
     }
-    alignas(32) double us[kChunk], c0[kChunk], c1[kChunk], v0[kChunk], a[kChunk], dm[kChunk], m0[kChunk],
+    alignas(32) double us[kChunk], c0[kChunk], c1[kChunk], v0[kChunk], v1[kChunk], m0[kChunk], m1[kChunk],
         out[kChunk];
     for (size_t i = 0; i < m; ++i) {
-      size_t l = static_cast<size_t>(
-          std::upper_bound(nodes + guide[bin[i]], nodes + guide[bin[i] + 1], uu[i],
-                           [](double x, const SampleNode& sn) { return x < sn.cdf; }) -
-          nodes);
-      l = l == 0 ? 0 : std::min(l - 1, n - 2);
+      size_t l = first[i];
+      const uint32_t g0 = guide[bin[i]], g1 = guide[bin[i] + 1];
+      if (g1 != g0 && !(uu[i] < nodes[l + 1].cdf)) {
+        // SampleAt's upper_bound over [g0, g1), knowing that the CDF at g0 (= l + 1) is <= u:
+        // over [g0 + 1, g1) (the same position).
+        l = static_cast<size_t>(std::upper_bound(nodes + g0 + 1, nodes + g1, uu[i],
+                                                 [](double x, const CdfNode& c) { return x < c.cdf; }) -
+                                nodes);
+        l = std::min(l - 1, n - 2);
+      }
       lo[at + i] = static_cast<uint32_t>(l);
-      const SampleNode& sn = nodes[l];
       us[i] = uu[i];
-      c0[i] = sn.cdf;
-      c1[i] = sn.cdf_next;
-      v0[i] = sn.v;
-      a[i] = sn.a;
-      dm[i] = sn.dm;
-      m0[i] = sn.mu;
+      c0[i] = nodes[l].cdf;
+      c1[i] = nodes[l + 1].cdf;
+      v0[i] = nodes[l].v;
+      v1[i] = nodes[l + 1].v;
+      m0[i] = mus[l];
+      m1[i] = mus[l + 1];
     }
     for (size_t i = m; i < m4; ++i) {  // harmless padding
-      us[i] = c0[i] = a[i] = m0[i] = 0.0;
-      c1[i] = v0[i] = dm[i] = 1.0;
+      us[i] = c0[i] = m0[i] = 0.0;
+      c1[i] = v0[i] = v1[i] = m1[i] = 1.0;
     }
-    solve(us, c0, c1, v0, a, dm, m0, out, m4);
+    solve(us, c0, c1, v0, v1, m0, m1, out, m4);
     for (size_t i = 0; i < m; ++i) mu[at + i] = out[i];
   }
 }
@@ -289,24 +288,24 @@ void SpectralPhaseTable::SampleRowsBatch(size_t b, const double* u, size_t count
 
 double SpectralPhaseTable::SampleAt(size_t b, double u, size_t* lo_out) const {
   const size_t n = mus_.size();
-  const SampleNode* nodes = &snodes_[b * n];
+  const CdfNode* nodes = &cnodes_[b * n];
   // Guide bin j = floor(u kCdfGuide) (exact: a power of 2); the first CDF node > u lies in
   // [guide[j], guide[j + 1]].
   const uint32_t* guide = &cdf_guide_[b * (kCdfGuide + 1)];
   const size_t j = GuideBin(u);
   size_t lo = static_cast<size_t>(
       std::upper_bound(nodes + guide[j], nodes + guide[j + 1], u,
-                       [](double x, const SampleNode& sn) { return x < sn.cdf; }) -
+                       [](double x, const CdfNode& c) { return x < c.cdf; }) -
       nodes);
   lo = lo == 0 ? 0 : std::min(lo - 1, n - 2);
   *lo_out = lo;
-  const SampleNode& sn = nodes[lo];
-  const double c0 = sn.cdf, c1 = sn.cdf_next;
-  const double v0 = sn.v, dm = sn.dm, a = sn.a;
+  const double c0 = nodes[lo].cdf, c1 = nodes[lo + 1].cdf;
+  const double v0 = nodes[lo].v, m0 = mus_[lo], dm = mus_[lo + 1] - m0;
+  const double a = 0.5 * (nodes[lo + 1].v - v0) / dm;  // the quadratic's coefficient
   // Within the interval the CDF is c0 + 2 pi (v0 s + (v1 - v0) s^2 / (2 dm)), s = mu - mu_lo.
   // Solve for s with the cancellation-free quadratic form.
   const double target = (u - c0) / kTwoPi;
-  if (!(c1 > c0)) return sn.mu;
+  if (!(c1 > c0)) return m0;
   double s;
   if (std::abs(a) * dm < 1e-12 * std::max(v0, 1e-300)) {
     s = target / v0;
@@ -315,7 +314,7 @@ double SpectralPhaseTable::SampleAt(size_t b, double u, size_t* lo_out) const {
     s = 2 * target / (v0 + std::sqrt(disc));
   }
   // (0 / 0 when u lies on a node of zero density: the node itself.)
-  return Clamp(sn.mu + (s > 0 ? std::min(s, dm) : 0.0), -1.0, 1.0);
+  return Clamp(m0 + (s > 0 ? std::min(s, dm) : 0.0), -1.0, 1.0);
 }
 
 }  // namespace weft::thread

@@ -78,7 +78,8 @@ class SpectralPhaseTable {
   void PrefetchGuide(size_t b, double u) const { __builtin_prefetch(&cdf_guide_[b * (kCdfGuide + 1) + GuideBin(u)]); }
   void PrefetchNode(size_t b, double u) const {
     const size_t lo = GuessedNode(b, u);
-    __builtin_prefetch(&snodes_[b * mus_.size() + lo]);
+    __builtin_prefetch(&cnodes_[b * mus_.size() + lo]);
+    __builtin_prefetch(&cnodes_[b * mus_.size() + lo + 1]);
     PrefetchRows(lo);
   }
   // Lower bounds of the density ratios p_k(mu) / p_h(mu) over all mu in [-1, 1] where p_h(mu) >
@@ -96,6 +97,11 @@ class SpectralPhaseTable {
   double MinRatio() const { return min_ratio_; }
   const double* GroupRatioMin() const { return group_ratio_min_.data(); }
   const double* OwnGroupRatioMin() const { return own_group_ratio_min_.data(); }
+  // The table itself (for tests): node i's mu (increasing, -1 first, 1 last), and band b's CDF
+  // P(cos theta <= mu_i) and density there.
+  double NodeMu(size_t i) const { return mus_[i]; }
+  double NodeCdf(size_t b, size_t i) const { return cnodes_[b * mus_.size() + i].cdf; }
+  double NodeDensity(size_t b, size_t i) const { return cnodes_[b * mus_.size() + i].v; }
   double MeanCosine(size_t b) const { return g_[b]; }
   // max over bands of |g(table) - g(source)|.
   double MaxMeanCosineError() const { return g_error_; }
@@ -116,15 +122,17 @@ class SpectralPhaseTable {
   std::vector<double> mus_;
   std::vector<double> values_;  // [node * bands + band], normalised
   std::vector<double> cdf_;     // [band * nodes + node]: P(cos theta <= mus_[node]), contiguous per band
-  // What Sample reads at a node, contiguous per band ([band * nodes + node]: one node read per
-  // sample instead of the CDF, strided rows of values_ and mus_): the CDF at the node and the
-  // next, the density, the quadratic coefficient 0.5 (v1 - v0) / dm of the interval above the
-  // node, its width dm and the node's mu (the same expressions Sample used to evaluate, so the
-  // same bits).
-  struct SampleNode {
-    double cdf, cdf_next, v, a, dm, mu;
+  // What Sample reads at a node, contiguous per band ([band * nodes + node]): the CDF at the node
+  // and the band's density there, 16 bytes (a sample's interval [lo, lo + 1] is 32 contiguous
+  // bytes, most often one cache line; 33 KB per band for the 2,075 nodes of the default grid). The
+  // nodes' mu are mus_ (shared by all bands); the interval's width mus_[lo + 1] - mus_[lo] and the
+  // quadratic coefficient 0.5 (v1 - v0) / dm are evaluated per sample, by the expressions the
+  // table used to store (the same bits). (A 48-byte node with those precomputed, session 7, made
+  // the hero's sampling data 3x larger, and its cache misses were most of the sampling's time.)
+  struct CdfNode {
+    double cdf, v;
   };
-  std::vector<SampleNode> snodes_;
+  std::vector<CdfNode> cnodes_;
   double SampleAt(size_t b, double u, size_t* lo) const;
   std::vector<double> ratio_min_;  // [h * bands + k]
   size_t ratio_group_ = 4;

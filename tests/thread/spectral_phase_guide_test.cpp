@@ -2,9 +2,12 @@
 // CDF (checked against Henyey-Greenstein's closed-form inverse, at and around every guide point)
 // and evaluation still interpolates between the right nodes.
 #include <algorithm>
+#include <bit>
 #include <cmath>
 #include <cstdint>
 #include <memory>
+#include <string>
+#include <vector>
 
 #include <gtest/gtest.h>
 
@@ -157,6 +160,96 @@ TEST(SpectralPhaseGuide, ZeroDensityAtTheFirstNodeSamplesItAtUZero) {
   }
   EXPECT_EQ(mu[0], -1.0);
   EXPECT_NEAR(mu[3], std::sqrt(2.0) - 1.0, 1e-3);  // CDF (1 + mu)^2 / 4 = 1/2
+}
+
+}  // namespace
+}  // namespace weft::thread
+
+namespace weft::thread {
+namespace {
+
+// The sampling as it was before the guides and the batch (a search of the whole CDF, the interval's
+// coefficients by the expressions the table once stored): Sample and SampleBatch must give its mu
+// bit for bit, and SampleBatch its interval.
+double ReferenceSample(const SpectralPhaseTable& t, size_t b, double u, size_t* lo_out) {
+  const size_t n = t.nodes();
+  size_t pos = 0;
+  while (pos < n && !(u < t.NodeCdf(b, pos))) ++pos;  // upper_bound over all nodes
+  const size_t lo = pos == 0 ? 0 : std::min(pos - 1, n - 2);
+  *lo_out = lo;
+  const double c0 = t.NodeCdf(b, lo), c1 = t.NodeCdf(b, lo + 1), v0 = t.NodeDensity(b, lo);
+  const double dm = t.NodeMu(lo + 1) - t.NodeMu(lo);
+  const double a = 0.5 * (t.NodeDensity(b, lo + 1) - v0) / dm;
+  const double target = (u - c0) / kTwoPi;
+  if (!(c1 > c0)) return t.NodeMu(lo);
+  double s;
+  if (std::abs(a) * dm < 1e-12 * std::max(v0, 1e-300)) {
+    s = target / v0;
+  } else {
+    const double disc = std::max(0.0, v0 * v0 + 4 * a * target);
+    s = 2 * target / (v0 + std::sqrt(disc));
+  }
+  return Clamp(t.NodeMu(lo) + (s > 0 ? std::min(s, dm) : 0.0), -1.0, 1.0);
+}
+
+TEST(SpectralPhaseGuide, SampleAndSampleBatchMatchTheWholeTableSearch) {
+  // Bands whose CDF guide bins hold no node, one, or hundreds (HG 0.999's forward peak puts most
+  // nodes in a few bins), zero-density intervals and a zero density at the first node.
+  struct Gappy final : PhaseFunction {
+    double Eval(double mu) const override { return (mu > -0.6 && mu < -0.5) || (mu > 0.2 && mu < 0.3) ? 0.0 : 1.0 + mu * mu; }
+    double SampleCosTheta(double) const override { return 0.0; }
+    double MeanCosine() const override { return 0.0; }
+    std::string ToString() const override { return "Gappy"; }
+  };
+  struct Forward final : PhaseFunction {
+    double Eval(double mu) const override { return (1.0 + mu) / (4 * kPi); }
+    double SampleCosTheta(double) const override { return 0.0; }
+    double MeanCosine() const override { return 1.0 / 3.0; }
+    std::string ToString() const override { return "Forward"; }
+  };
+  std::vector<std::shared_ptr<const PhaseFunction>> phases = {
+      std::make_shared<HenyeyGreensteinPhase>(0.999), std::make_shared<HenyeyGreensteinPhase>(0.9),
+      std::make_shared<HenyeyGreensteinPhase>(-0.5),  std::make_shared<IsotropicPhase>(),
+      std::make_shared<Gappy>(),                      std::make_shared<Forward>()};
+  auto t = SpectralPhaseTable::Build(phases);
+  ASSERT_TRUE(t.ok());
+  for (size_t b = 0; b < phases.size(); ++b) {
+    std::vector<double> us = {0.0, 1e-300, 0x1.0p-53, std::nextafter(1.0, 0.0), 0.5};
+    for (size_t i = 0; i < t->nodes(); ++i) {  // every node's CDF value and its neighbours
+      const double c = t->NodeCdf(b, i);
+      for (double v : {c, std::nextafter(c, -1.0), std::nextafter(c, 2.0)})
+        if (v >= 0 && v < 1) us.push_back(v);
+    }
+    for (int j = 0; j <= 4096; ++j) {  // the guide points and their neighbours
+      const double g = j / 4096.0;
+      for (double v : {g, std::nextafter(g, -1.0), std::nextafter(g, 2.0)})
+        if (v >= 0 && v < 1) us.push_back(v);
+    }
+    Rng rng(11, b, 0);
+    for (int i = 0; i < 20000; ++i) us.push_back(rng.Uniform());
+    for (int c = 0; c < 200; ++c) {  // the forced directions' lattice: frac(i / 64 + U), in order
+      const double shift = rng.Uniform();
+      for (int i = 0; i < 64; ++i) {
+        const double v = i / 64.0 + shift;
+        us.push_back(v >= 1.0 ? v - 1.0 : v);
+      }
+    }
+    for (size_t at = 0; at < us.size();) {
+      const size_t count = std::min<size_t>(at % 3 == 0 ? 16 : 1 + at % 16, us.size() - at);
+      double mu[16];
+      uint32_t lo[16];
+      t->SampleBatch(b, &us[at], count, mu, lo);
+      for (size_t i = 0; i < count; ++i) {
+        const double u = us[at + i];
+        size_t want_lo;
+        const double want = ReferenceSample(*t, b, u, &want_lo);
+        ASSERT_EQ(std::bit_cast<uint64_t>(t->Sample(b, u)), std::bit_cast<uint64_t>(want)) << b << " " << u;
+        ASSERT_EQ(std::bit_cast<uint64_t>(mu[i]), std::bit_cast<uint64_t>(want)) << b << " " << u;
+        ASSERT_EQ(lo[i], want_lo) << b << " " << u;
+      }
+      at += count;
+    }
+  }
 }
 
 }  // namespace
