@@ -161,6 +161,22 @@ StatusOr<SpectralPhaseTable> SpectralPhaseTable::Build(
   for (size_t h = 0; h < nb; ++h) t.own_group_ratio_min_[h] = t.group_ratio_min_[(h / t.ratio_group_) * nb + h];
   t.mu_guide_[0] = 0;  // a valid lower bound for any argument (also below the guide's range)
   for (size_t b = 0; b < nb; ++b) t.cdf_guide_[b * (kCdfGuide + 1)] = 0;
+  if (n >= (size_t{1} << kBinLoBits)) return InvalidArgument("n_uniform", "too many nodes");
+  t.batch_guide_.resize(nb * kCdfGuide);
+  for (size_t b = 0; b < nb; ++b) {
+    for (size_t j = 0; j < kCdfGuide; ++j) {
+      // The sample's upper_bound position lies in [g0, g1], its interval is that minus 1, clamped.
+      const size_t g0 = t.cdf_guide_[b * (kCdfGuide + 1) + j], g1 = t.cdf_guide_[b * (kCdfGuide + 1) + j + 1];
+      const size_t lo = g0 == 0 ? 0 : std::min(g0 - 1, n - 2);
+      uint32_t kind = kBinSearch;
+      if (g1 == g0 || (g1 == g0 + 1 && (g0 == 0 || g0 == n - 1))) {
+        kind = kBinFixed;  // positions g0 (and g0 + 1) give lo after the clamp
+      } else if (g1 == g0 + 1) {
+        kind = kBinStep;  // 1 <= g0 <= n - 2: g0 (u < cdf[g0]) -> lo = g0 - 1, g0 + 1 -> lo + 1
+      }
+      t.batch_guide_[b * kCdfGuide + j] = static_cast<uint32_t>(lo) | (kind << kBinLoBits);
+    }
+  }
   return t;
 }
 
@@ -221,46 +237,55 @@ SpectralPhaseTable::Rows SpectralPhaseTable::RowsAt(size_t b, double mu, size_t 
   return Locate(mu);
 }
 
+size_t SpectralPhaseTable::IntervalIn(size_t b, size_t j, uint32_t entry, double u) const {
+  const size_t n = mus_.size();
+  const CdfNode* nodes = &cnodes_[b * n];
+  const size_t l = entry & kBinLoMask;
+  const uint32_t kind = entry >> kBinLoBits;
+  if (kind == kBinSearch) {
+    // The first CDF node > u lies in [guide[j], guide[j + 1]] (the nodes the bin holds).
+    const uint32_t* guide = &cdf_guide_[b * (kCdfGuide + 1)];
+    const size_t pos = static_cast<size_t>(std::upper_bound(nodes + guide[j], nodes + guide[j + 1], u,
+                                                            [](double x, const CdfNode& c) { return x < c.cdf; }) -
+                                           nodes);
+    return pos == 0 ? 0 : std::min(pos - 1, n - 2);
+  }
+  // kBinStep: the position is g0 + 1 (interval l + 1) when u >= the CDF at g0 = l + 1; kBinFixed: l.
+  return l + static_cast<size_t>(kind & static_cast<uint32_t>(!(u < nodes[l + 1].cdf)));
+}
+
 void SpectralPhaseTable::SampleBatch(size_t b, const double* u, size_t count, double* mu,
                                      uint32_t* lo) const {
-  // SampleAt in passes over up to 16 samples: their guide lines prefetched (guide_nodes_, see the
-  // header), then each sample's interval and node fields from its line (a search of the bin's
-  // range in the CDF only when u is at or beyond the bin's first node), then the solve in vectors.
+  // SampleAt in passes over up to 16 samples: their batch_guide_ entries prefetched, then read and
+  // the two nodes of the bin's first interval prefetched, then each sample's interval (that one or
+  // the next, without a branch, or a search in the ~4 % of bins that hold more than one node) and
+  // its ends gathered, then the solve in vectors.
   static const SolveKernel solve = WEFT_VEC4_PICK(&Avx2SolveInIntervals, &PortableSolveInIntervals);
   constexpr size_t kChunk = 16;
   const size_t n = mus_.size();
   const CdfNode* nodes = &cnodes_[b * n];
   const double* mus = mus_.data();
-  const uint32_t* guide = &cdf_guide_[b * (kCdfGuide + 1)];
+  const uint32_t* bguide = &batch_guide_[b * kCdfGuide];
   for (size_t at = 0; at < count; at += kChunk) {
     const size_t m = std::min(kChunk, count - at), m4 = (m + 3) & ~size_t{3};
     const double* uu = u + at;
     uint32_t bin[kChunk], first[kChunk];
     for (size_t i = 0; i < m; ++i) {
       bin[i] = static_cast<uint32_t>(GuideBin(uu[i]));
-      __builtin_prefetch(&guide[bin[i]]);
+      __builtin_prefetch(&bguide[bin[i]]);
     }
     for (size_t i = 0; i < m; ++i) {
-      // The interval of the bin's start, g0 - 1 clamped (GuessedNode): the sample's unless u is
-      // at or beyond the CDF at g0, the first node the bin holds.
-      const uint32_t g = guide[bin[i]];
-      first[i] = static_cast<uint32_t>(g == 0 ? 0 : std::min<size_t>(g - 1, n - 2));
-      __builtin_prefetch(&nodes[first[i]]);
-      __builtin_prefetch(&nodes[first[i] + 1]);
+      // The interval of the bin's start (the sample's, or the one before it), and its kind.
+      const uint32_t g = bguide[bin[i]];
+      first[i] = g;
+      const size_t l = g & kBinLoMask;
+      __builtin_prefetch(&nodes[l]);
+      __builtin_prefetch(&nodes[l + 1]);
     }
     alignas(32) double us[kChunk], c0[kChunk], c1[kChunk], v0[kChunk], v1[kChunk], m0[kChunk], m1[kChunk],
         out[kChunk];
     for (size_t i = 0; i < m; ++i) {
-      size_t l = first[i];
-      const uint32_t g0 = guide[bin[i]], g1 = guide[bin[i] + 1];
-      if (g1 != g0 && !(uu[i] < nodes[l + 1].cdf)) {
-        // SampleAt's upper_bound over [g0, g1), knowing that the CDF at g0 (= l + 1) is <= u:
-        // over [g0 + 1, g1) (the same position).
-        l = static_cast<size_t>(std::upper_bound(nodes + g0 + 1, nodes + g1, uu[i],
-                                                 [](double x, const CdfNode& c) { return x < c.cdf; }) -
-                                nodes);
-        l = std::min(l - 1, n - 2);
-      }
+      const size_t l = IntervalIn(b, bin[i], first[i], uu[i]);
       lo[at + i] = static_cast<uint32_t>(l);
       us[i] = uu[i];
       c0[i] = nodes[l].cdf;
@@ -289,15 +314,8 @@ void SpectralPhaseTable::SampleRowsBatch(size_t b, const double* u, size_t count
 double SpectralPhaseTable::SampleAt(size_t b, double u, size_t* lo_out) const {
   const size_t n = mus_.size();
   const CdfNode* nodes = &cnodes_[b * n];
-  // Guide bin j = floor(u kCdfGuide) (exact: a power of 2); the first CDF node > u lies in
-  // [guide[j], guide[j + 1]].
-  const uint32_t* guide = &cdf_guide_[b * (kCdfGuide + 1)];
   const size_t j = GuideBin(u);
-  size_t lo = static_cast<size_t>(
-      std::upper_bound(nodes + guide[j], nodes + guide[j + 1], u,
-                       [](double x, const CdfNode& c) { return x < c.cdf; }) -
-      nodes);
-  lo = lo == 0 ? 0 : std::min(lo - 1, n - 2);
+  const size_t lo = IntervalIn(b, j, batch_guide_[b * kCdfGuide + j], u);
   *lo_out = lo;
   const double c0 = nodes[lo].cdf, c1 = nodes[lo + 1].cdf;
   const double v0 = nodes[lo].v, m0 = mus_[lo], dm = mus_[lo + 1] - m0;

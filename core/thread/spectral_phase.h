@@ -75,7 +75,7 @@ class SpectralPhaseTable {
   // Prefetches for a coming SampleRows(b, u): PrefetchGuide issues the read of u's guide entry;
   // PrefetchNode (later, once that entry has arrived) reads it and issues the reads of the node and
   // the rows the sample will most likely use (those of a guide bin that holds no node).
-  void PrefetchGuide(size_t b, double u) const { __builtin_prefetch(&cdf_guide_[b * (kCdfGuide + 1) + GuideBin(u)]); }
+  void PrefetchGuide(size_t b, double u) const { __builtin_prefetch(&batch_guide_[b * kCdfGuide + GuideBin(u)]); }
   void PrefetchNode(size_t b, double u) const {
     const size_t lo = GuessedNode(b, u);
     __builtin_prefetch(&cnodes_[b * mus_.size() + lo]);
@@ -117,6 +117,17 @@ class SpectralPhaseTable {
   static constexpr size_t kGuide = 1024;
   static constexpr size_t kCdfGuide = 4096;
   std::vector<uint32_t> mu_guide_, cdf_guide_;
+  // SampleBatch's form of the CDF guide ([band * kCdfGuide + j]): the interval lo of the bin's
+  // start (g0 - 1 clamped to [0, nodes - 2], g0 = cdf_guide_[j]) in the low 30 bits, and in the
+  // top two what a sample u of the bin needs: kBinFixed, lo itself (the bin holds no node, or its
+  // one node cannot move the clamped result); kBinStep, lo or lo + 1 (the bin holds node g0 = lo
+  // + 1 alone: lo + 1 when u >= its CDF, no branch); kBinSearch, a search of the bin's nodes.
+  static constexpr uint32_t kBinFixed = 0, kBinStep = 1, kBinSearch = 2, kBinLoBits = 30,
+                            kBinLoMask = (uint32_t{1} << kBinLoBits) - 1;
+  std::vector<uint32_t> batch_guide_;
+  // The interval of a sample u of band b's guide bin j (entry = its batch_guide_ entry): the
+  // interval SampleAt's search of the whole CDF finds.
+  size_t IntervalIn(size_t b, size_t j, uint32_t entry, double u) const;
   size_t bands_ = 0;
   bool identical_ = true;
   std::vector<double> mus_;
@@ -145,8 +156,7 @@ class SpectralPhaseTable {
   // The interval a sample of u most likely lands in (its guide entry's node; exact when the
   // guide bin holds no node): what the batch samplers prefetch.
   size_t GuessedNode(size_t b, double u) const {
-    const uint32_t g = cdf_guide_[b * (kCdfGuide + 1) + GuideBin(u)];
-    return g == 0 ? 0 : std::min<size_t>(g - 1, mus_.size() - 2);
+    return batch_guide_[b * kCdfGuide + GuideBin(u)] & kBinLoMask;
   }
   std::vector<double> g_;
   double g_error_ = 0;
