@@ -150,8 +150,11 @@ class SpectralPhaseTable {
   double min_ratio_ = 1;
   std::vector<double> group_ratio_min_;  // [g * bands + h]
   std::vector<double> own_group_ratio_min_;
+  // floor(u kCdfGuide) in [0, kCdfGuide - 1] (u < 0 and NaN: 0; u >= 1: the last bin), u clamped to
+  // [0, 1] first so that the conversion is a plain signed one.
   static size_t GuideBin(double u) {
-    return std::min(kCdfGuide - 1, static_cast<size_t>(std::max(0.0, u) * static_cast<double>(kCdfGuide)));
+    const double x = std::min(std::max(0.0, u), 1.0) * static_cast<double>(kCdfGuide);
+    return std::min(kCdfGuide - 1, static_cast<size_t>(static_cast<int64_t>(x)));
   }
   // The interval a sample of u most likely lands in (its guide entry's node; exact when the
   // guide bin holds no node): what the batch samplers prefetch.

@@ -214,7 +214,7 @@ TEST(SpectralPhaseGuide, SampleAndSampleBatchMatchTheWholeTableSearch) {
   auto t = SpectralPhaseTable::Build(phases);
   ASSERT_TRUE(t.ok());
   for (size_t b = 0; b < phases.size(); ++b) {
-    std::vector<double> us = {0.0, 1e-300, 0x1.0p-53, std::nextafter(1.0, 0.0), 0.5};
+    std::vector<double> us = {0.0, 1e-300, 0x1.0p-53, std::nextafter(1.0, 0.0), 0.5, -0.25, 1.0, 1.5};
     for (size_t i = 0; i < t->nodes(); ++i) {  // every node's CDF value and its neighbours
       const double c = t->NodeCdf(b, i);
       for (double v : {c, std::nextafter(c, -1.0), std::nextafter(c, 2.0)})
