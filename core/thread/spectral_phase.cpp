@@ -161,7 +161,7 @@ StatusOr<SpectralPhaseTable> SpectralPhaseTable::Build(
   for (size_t h = 0; h < nb; ++h) t.own_group_ratio_min_[h] = t.group_ratio_min_[(h / t.ratio_group_) * nb + h];
   t.mu_guide_[0] = 0;  // a valid lower bound for any argument (also below the guide's range)
   for (size_t b = 0; b < nb; ++b) t.cdf_guide_[b * (kCdfGuide + 1)] = 0;
-  if (n >= (size_t{1} << kBinLoBits)) return InvalidArgument("n_uniform", "too many nodes");
+  const bool lo_fits = n - 2 <= kBinLoMask;
   t.batch_guide_.resize(nb * kCdfGuide);
   for (size_t b = 0; b < nb; ++b) {
     for (size_t j = 0; j < kCdfGuide; ++j) {
@@ -169,12 +169,16 @@ StatusOr<SpectralPhaseTable> SpectralPhaseTable::Build(
       const size_t g0 = t.cdf_guide_[b * (kCdfGuide + 1) + j], g1 = t.cdf_guide_[b * (kCdfGuide + 1) + j + 1];
       const size_t lo = g0 == 0 ? 0 : std::min(g0 - 1, n - 2);
       uint32_t kind = kBinSearch;
+      if (!lo_fits) {
+        t.batch_guide_[b * kCdfGuide + j] = static_cast<uint16_t>(kBinSearch << kBinLoBits);
+        continue;
+      }
       if (g1 == g0 || (g1 == g0 + 1 && (g0 == 0 || g0 == n - 1))) {
         kind = kBinFixed;  // positions g0 (and g0 + 1) give lo after the clamp
       } else if (g1 == g0 + 1) {
         kind = kBinStep;  // 1 <= g0 <= n - 2: g0 (u < cdf[g0]) -> lo = g0 - 1, g0 + 1 -> lo + 1
       }
-      t.batch_guide_[b * kCdfGuide + j] = static_cast<uint32_t>(lo) | (kind << kBinLoBits);
+      t.batch_guide_[b * kCdfGuide + j] = static_cast<uint16_t>(lo | (kind << kBinLoBits));
     }
   }
   return t;
@@ -256,36 +260,44 @@ size_t SpectralPhaseTable::IntervalIn(size_t b, size_t j, uint32_t entry, double
 
 void SpectralPhaseTable::SampleBatch(size_t b, const double* u, size_t count, double* mu,
                                      uint32_t* lo) const {
-  // SampleAt in passes over up to 16 samples: their batch_guide_ entries prefetched, then read and
-  // the two nodes of the bin's first interval prefetched, then each sample's interval (that one or
-  // the next, without a branch, or a search in the ~4 % of bins that hold more than one node) and
-  // its ends gathered, then the solve in vectors.
+  // SampleAt in passes: for up to 64 samples their batch_guide_ entries prefetched, then read and
+  // the two nodes of each bin's first interval prefetched; then per 16 samples each one's interval
+  // (that one or the next, without a branch, or a search in the ~4 % of bins that hold more than
+  // one node) and its ends gathered, and the solve in vectors.
   static const SolveKernel solve = WEFT_VEC4_PICK(&Avx2SolveInIntervals, &PortableSolveInIntervals);
   constexpr size_t kChunk = 16;
   const size_t n = mus_.size();
   const CdfNode* nodes = &cnodes_[b * n];
   const double* mus = mus_.data();
-  const uint32_t* bguide = &batch_guide_[b * kCdfGuide];
+  const uint16_t* bguide = &batch_guide_[b * kCdfGuide];
+  // The table reads of up to kAhead samples are issued before any is used (a caller with all
+  // of a collision's samples at hand passes them in one call: their misses then overlap).
+  constexpr size_t kAhead = 64;
+  uint32_t bin[kAhead], first[kAhead];
   for (size_t at = 0; at < count; at += kChunk) {
     const size_t m = std::min(kChunk, count - at), m4 = (m + 3) & ~size_t{3};
     const double* uu = u + at;
-    uint32_t bin[kChunk], first[kChunk];
-    for (size_t i = 0; i < m; ++i) {
-      bin[i] = static_cast<uint32_t>(GuideBin(uu[i]));
-      __builtin_prefetch(&bguide[bin[i]]);
+    if (at % kAhead == 0) {
+      const size_t ma = std::min(kAhead, count - at);
+      for (size_t i = 0; i < ma; ++i) {
+        bin[i] = static_cast<uint32_t>(GuideBin(uu[i]));
+        __builtin_prefetch(&bguide[bin[i]]);
+      }
+      for (size_t i = 0; i < ma; ++i) {
+        // The interval of the bin's start (the sample's, or the one before it), and its kind.
+        const uint32_t g = bguide[bin[i]];
+        first[i] = g;
+        const size_t l = g & kBinLoMask;
+        __builtin_prefetch(&nodes[l]);
+        __builtin_prefetch(&nodes[l + 1]);
+      }
     }
-    for (size_t i = 0; i < m; ++i) {
-      // The interval of the bin's start (the sample's, or the one before it), and its kind.
-      const uint32_t g = bguide[bin[i]];
-      first[i] = g;
-      const size_t l = g & kBinLoMask;
-      __builtin_prefetch(&nodes[l]);
-      __builtin_prefetch(&nodes[l + 1]);
-    }
+    const uint32_t* cbin = bin + at % kAhead;
+    const uint32_t* cfirst = first + at % kAhead;
     alignas(32) double us[kChunk], c0[kChunk], c1[kChunk], v0[kChunk], v1[kChunk], m0[kChunk], m1[kChunk],
         out[kChunk];
     for (size_t i = 0; i < m; ++i) {
-      const size_t l = IntervalIn(b, bin[i], first[i], uu[i]);
+      const size_t l = IntervalIn(b, cbin[i], cfirst[i], uu[i]);
       lo[at + i] = static_cast<uint32_t>(l);
       us[i] = uu[i];
       c0[i] = nodes[l].cdf;

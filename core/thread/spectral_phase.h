@@ -117,14 +117,15 @@ class SpectralPhaseTable {
   static constexpr size_t kGuide = 1024;
   static constexpr size_t kCdfGuide = 4096;
   std::vector<uint32_t> mu_guide_, cdf_guide_;
-  // SampleBatch's form of the CDF guide ([band * kCdfGuide + j]): the interval lo of the bin's
-  // start (g0 - 1 clamped to [0, nodes - 2], g0 = cdf_guide_[j]) in the low 30 bits, and in the
-  // top two what a sample u of the bin needs: kBinFixed, lo itself (the bin holds no node, or its
-  // one node cannot move the clamped result); kBinStep, lo or lo + 1 (the bin holds node g0 = lo
-  // + 1 alone: lo + 1 when u >= its CDF, no branch); kBinSearch, a search of the bin's nodes.
-  static constexpr uint32_t kBinFixed = 0, kBinStep = 1, kBinSearch = 2, kBinLoBits = 30,
+  // SampleBatch's form of the CDF guide ([band * kCdfGuide + j], 2 bytes: 8 KB per band): the
+  // interval lo of the bin's start (g0 - 1 clamped to [0, nodes - 2], g0 = cdf_guide_[j]) in the
+  // low 14 bits, and in the top two what a sample u of the bin needs: kBinFixed, lo itself (the bin
+  // holds no node, or its one node cannot move the clamped result); kBinStep, lo or lo + 1 (the
+  // bin holds node g0 = lo + 1 alone: lo + 1 when u >= its CDF, no branch); kBinSearch, a search
+  // of the bin's nodes (every bin of a table of more than 2^14 + 1 nodes).
+  static constexpr uint32_t kBinFixed = 0, kBinStep = 1, kBinSearch = 2, kBinLoBits = 14,
                             kBinLoMask = (uint32_t{1} << kBinLoBits) - 1;
-  std::vector<uint32_t> batch_guide_;
+  std::vector<uint16_t> batch_guide_;
   // The interval of a sample u of band b's guide bin j (entry = its batch_guide_ entry): the
   // interval SampleAt's search of the whole CDF finds.
   size_t IntervalIn(size_t b, size_t j, uint32_t entry, double u) const;

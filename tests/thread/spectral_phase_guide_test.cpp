@@ -252,5 +252,33 @@ TEST(SpectralPhaseGuide, SampleAndSampleBatchMatchTheWholeTableSearch) {
   }
 }
 
+TEST(SpectralPhaseGuide, LargeTablesSearchEveryBinAndStillMatch) {
+  // More than 2^14 + 1 nodes: the batch guide's 14-bit intervals do not fit, every bin is searched.
+  std::vector<std::shared_ptr<const PhaseFunction>> phases = {std::make_shared<HenyeyGreensteinPhase>(0.99),
+                                                             std::make_shared<HenyeyGreensteinPhase>(0.3)};
+  auto t = SpectralPhaseTable::Build(phases, 20000);
+  ASSERT_TRUE(t.ok());
+  ASSERT_GT(t->nodes(), (size_t{1} << 14) + 1);
+  for (size_t b = 0; b < phases.size(); ++b) {
+    std::vector<double> us = {0.0, std::nextafter(1.0, 0.0), 1.0};
+    for (size_t i = 0; i < t->nodes(); i += 37) us.push_back(t->NodeCdf(b, i));
+    Rng rng(12, b, 0);
+    for (int i = 0; i < 1000; ++i) us.push_back(rng.Uniform());
+    for (size_t at = 0; at < us.size(); at += 16) {
+      const size_t count = std::min<size_t>(16, us.size() - at);
+      double mu[16];
+      uint32_t lo[16];
+      t->SampleBatch(b, &us[at], count, mu, lo);
+      for (size_t i = 0; i < count; ++i) {
+        size_t want_lo;
+        const double want = ReferenceSample(*t, b, us[at + i], &want_lo);
+        ASSERT_EQ(std::bit_cast<uint64_t>(mu[i]), std::bit_cast<uint64_t>(want)) << b << " " << us[at + i];
+        ASSERT_EQ(std::bit_cast<uint64_t>(t->Sample(b, us[at + i])), std::bit_cast<uint64_t>(want));
+        ASSERT_EQ(lo[i], want_lo);
+      }
+    }
+  }
+}
+
 }  // namespace
 }  // namespace weft::thread
