@@ -4,11 +4,10 @@
 // theta_in, theta_out and band: each row's share of the error^2 numerator and of the energy.
 //
 //   cotton_breakdown [--photons N] [--threads T] [--forced M] [--spec FILE] [--no-fold] [--weights]
-//                    [--tally-roulette T] [--plain] [--seed S] [--pilot P] [--iid] [--no-group]
+//                    [--tally-roulette T] [--plain] [--seed S] [--pilot P] [--iid]
 // --plain: the beam estimator's plain sampling (ThreadJob::beam_importance = false), for before/after.
 // --pilot P: ThreadJob::hero_pilot (photons of the hero-weight pilot; 0: uniform heroes).
 // --iid: independent forced-exit directions (ThreadJob::forced_lattice = false) instead of the lattice.
-// --no-group: no group bound on the lattice's directions (ThreadJob::forced_group_bound = false).
 #include <chrono>
 #include <cmath>
 #include <cstdint>
@@ -96,7 +95,6 @@ int main(int argc, char** argv) {
   int threads = 2, forced = -1;
   long long pilot = -1;
   bool fold = true, weights = false, plain = false, iid = false;
-  bool group = true;
   double roulette = -1;
   long long seed = -1;
   for (int i = 1; i < argc; ++i) {
@@ -116,7 +114,6 @@ int main(int argc, char** argv) {
     else if (!std::strcmp(argv[i], "--weights")) weights = true;
     else if (!std::strcmp(argv[i], "--plain")) plain = true;
     else if (!std::strcmp(argv[i], "--iid")) iid = true;
-    else if (!std::strcmp(argv[i], "--no-group")) group = false;
     else if (!std::strcmp(argv[i], "--seed")) seed = std::atoll(next());
     else if (!std::strcmp(argv[i], "--tally-roulette")) roulette = std::atof(next());
     else {
@@ -146,7 +143,6 @@ int main(int argc, char** argv) {
   if (forced >= 0) job.forced_exits = forced;
   if (roulette >= 0) job.tally_roulette = roulette;
   if (iid) job.forced_lattice = false;
-  job.forced_group_bound = group;
   if (weights) {
     WeightHistogram(job, photons);
     return 0;

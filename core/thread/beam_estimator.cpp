@@ -283,7 +283,6 @@ StatusOr<VolumeRun> RunBeam(const ThreadJob& job, const ThreadModel& model,
   if (!tracer_or.ok()) return tracer_or.status();
   WEFT_RETURN_IF_ERROR(tracer_or->SetHeroWeights(job.hero_weights));
   tracer_or->SetForcedLattice(job.forced_lattice);
-  tracer_or->SetForcedGroupBound(job.forced_group_bound);
   const ThreadTracer& tracer = *tracer_or;
   const BrdfGrid& g = job.grid;
   const size_t K = model.bands.size();

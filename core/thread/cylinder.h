@@ -75,30 +75,6 @@ class ThreadWall {
   double MinDistanceToWall(const Vec3& q) const {
     return std::max(0.0, (r_ - std::sqrt(q.x * q.x + q.y * q.y)) * (1 - 1e-12) - 1e-12 * r_);
   }
-  // A lower bound on Exit(q, w).t over every unit direction w at polar cosine w . d in [mu_lo,
-  // mu_hi] about the unit direction d, any azimuth (the forced exits' group bound, tracer.h). With
-  // r = |q_xy|, n the outward radial direction at q and c = w . n, the exit distance t solves
-  // (r + t c)^2 + t^2 w_perp^2 = R^2 (w_perp the horizontal part of w across n), whose root falls as
-  // w_perp^2 grows: with w_perp^2 <= 1 - c^2 (w horizontal), t >= -r c + sqrt(r^2 c^2 + R^2 - r^2),
-  // which falls as c grows. Over the cone band, c is at most cos(theta_dn - theta) = (d . n) mu +
-  // sqrt(1 - (d . n)^2) sqrt(1 - mu^2): 1 where mu = d . n lies in the band, else its value at the
-  // band's end nearest to d . n. Rounding: that cosine is raised by 1e-9 and the result shrunk by
-  // a relative 1e-9 and by 1e-12 R (as MinDistanceToWall); never below MinDistanceToWall(q) (R - r,
-  // the bound at c = 1).
-  double MinDistanceInCone(const Vec3& q, const Vec3& d, double mu_lo, double mu_hi) const {
-    const double delta = MinDistanceToWall(q);
-    const double r = std::sqrt(q.x * q.x + q.y * q.y);
-    if (!(r > 0) || !(r < r_)) return delta;
-    const double dn = (d.x * q.x + d.y * q.y) / r;
-    if (dn >= mu_lo && dn <= mu_hi) return delta;
-    const double mu = dn < mu_lo ? mu_lo : mu_hi;
-    const double h = std::min(1.0, dn * mu + std::sqrt(std::max(0.0, 1.0 - dn * dn)) *
-                                                 std::sqrt(std::max(0.0, 1.0 - mu * mu)) + 1e-9);
-    const double d2 = (r_ - r) * (r_ + r), rh = r * h, s = std::sqrt(rh * rh + d2);
-    // The cancellation-free root for h > 0.
-    const double t = h > 0 ? d2 / (rh + s) : s - rh;
-    return std::max(delta, t * (1 - 1e-9) - 1e-12 * r_);
-  }
   // Exit(q, d).t, and the cosine of the incidence there from the unsnapped hit point (within a
   // few ulp of |d . Exit(q, d).n|): what the forced-exit roulette's first per-direction bound and
   // its test for total internal reflection need, without the snap, the normal or Fresnel.

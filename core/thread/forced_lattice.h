@@ -64,22 +64,4 @@ inline void LatticePointAt(const LatticeOffsets& o, int i, const LatticeShift& s
   *phi_bits = o.phi[i] + s.v;
 }
 
-// The phase samples u of lattice points m..m+n-1 (n >= 1, m + n <= the table's M) under shift s
-// lie in [ab[0], ab[1]], or, when the group wraps past 1, in [ab[0], ab[1]] and [ab[2], ab[3]]
-// (the return value: 1 or 2 intervals, 0 <= a <= b <= 1). LatticePointAt's u = x or x - 1 with
-// x = o.u[i] + s.u increasing in i, so the ends are the first and last point's own values.
-inline int LatticeGroupURanges(const LatticeOffsets& o, int m, int n, const LatticeShift& s, double ab[4]) {
-  const double x0 = o.u[m] + s.u, x1 = o.u[m + n - 1] + s.u;
-  if (x1 < 1.0 || x0 >= 1.0) {
-    const double off = x0 >= 1.0 ? 1.0 : 0.0;
-    ab[0] = x0 - off;
-    ab[1] = x1 - off;
-    return 1;
-  }
-  ab[0] = x0;
-  ab[1] = 1.0;
-  ab[2] = 0.0;
-  ab[3] = x1 - 1.0;
-  return 2;
-}
 }  // namespace weft::thread

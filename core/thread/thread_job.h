@@ -122,10 +122,6 @@ struct ThreadJob {
   // kBeam: a collision's forced-exit directions as a randomly shifted rank-1 lattice (stratified;
   // forced_lattice.h, docs/thread.md "Forced exits"); false: independent draws (the earlier walk).
   bool forced_lattice = true;
-  // kBeam with the lattice and a tally roulette: groups of 4 lattice directions rouletted on a
-  // common bound of their wall distance before they are sampled (ThreadTracer::SetForcedGroupBound,
-  // docs/thread.md "Forced-exit roulette"); false: the per-collision and per-direction bounds only.
-  bool forced_group_bound = true;
   // kBeam with kShared and several bands: the hero band's selection probabilities
   // (ThreadTracer::SetHeroWeights; docs/thread.md, "Hero selection"). Empty: set by a pilot run
   // of min(hero_pilot, photons / 16) photons (its outgoing energy per band e_k gives

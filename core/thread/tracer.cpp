@@ -84,13 +84,6 @@ StatusOr<ThreadTracer> ThreadTracer::Create(const ThreadModel& model, VolumeOrde
   auto table = SpectralPhaseTable::Build(phases);
   if (!table.ok()) return table.status();
   t.phase_ = std::move(table).value();
-  t.mu_quantiles_.resize(K * (kMuQuantiles + 1));
-  for (size_t b = 0; b < K; ++b) {
-    for (int j = 0; j < kMuQuantiles; ++j) {
-      t.mu_quantiles_[b * (kMuQuantiles + 1) + j] = t.phase_.Sample(b, static_cast<double>(j) / kMuQuantiles);
-    }
-    t.mu_quantiles_[b * (kMuQuantiles + 1) + kMuQuantiles] = 1.0;
-  }
   return t;
 }
 

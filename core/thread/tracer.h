@@ -101,7 +101,6 @@
 // scratch and counters.
 #pragma once
 
-#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <string>
@@ -166,23 +165,6 @@ class ThreadTracer {
   // default) or independent draws (false: bit for bit the engine before the lattice).
   void SetForcedLattice(bool on) { forced_lattice_ = on; }
   bool forced_lattice() const { return forced_lattice_; }
-  // The lattice's groups of kForcedGroup directions rouletted on their common bound before any of
-  // them is sampled (file comment, "Forced-exit roulette"; the default). false: only the per
-  // collision and per direction bounds (the engine before, bit for bit). No effect without the
-  // lattice or the roulette.
-  void SetForcedGroupBound(bool on) { forced_group_bound_ = on; }
-  static constexpr int kForcedGroup = 4;
-
-  // [*lo, *hi] contains the hero sample mu of band b's phase function for every u in [a, b_u]
-  // (0 <= a <= b_u <= 1): from the samples at u = j / kMuQuantiles (the sampling is monotone in u),
-  // widened by 1e-9 for its rounding.
-  void PhaseBandOfU(size_t band, double a, double b_u, double* lo, double* hi) const {
-    const double* q = &mu_quantiles_[band * (kMuQuantiles + 1)];
-    const int ja = std::clamp(static_cast<int>(a * kMuQuantiles), 0, kMuQuantiles);
-    const int jb = std::clamp(static_cast<int>(std::ceil(b_u * kMuQuantiles)), 0, kMuQuantiles);
-    *lo = q[ja] - 1e-9;
-    *hi = q[jb] + 1e-9;
-  }
 
   // Traces a photon just refracted into the thread at wall point (px, py) with inward unit
   // direction d, carrying weight w0 (the Fresnel transmittance of the entry) in every band.
@@ -228,11 +210,6 @@ class ThreadTracer {
   // Non-uniform hero selection (empty: uniform): pi_k, their cumulative sums, 1 / (K pi_k).
   std::vector<double> hero_pi_, hero_cdf_, inv_k_pi_;
   bool forced_lattice_ = true;
-  bool forced_group_bound_ = true;
-  // Band b's phase sample at u = j / kMuQuantiles, j = 0..kMuQuantiles (the last 1), in rows of
-  // kMuQuantiles + 1 (PhaseBandOfU).
-  static constexpr int kMuQuantiles = 64;
-  std::vector<double> mu_quantiles_;
   size_t DrawHero(Rng& rng) const {
     if (hero_cdf_.empty()) return rng.UniformInt(static_cast<uint32_t>(sigma_t_.size()));
     const double u = rng.Uniform();
@@ -524,43 +501,14 @@ class ThreadTracer::Path {
       const double eta = 1.0 / geom.n_inside();
       fw = {p.x, p.y, geom.radius(), (1.0 - eta * eta) * (1.0 - 1e-9), -t_.sigma_t_min_};
     }
-    // The lattice in the thread's wall: groups of kForcedGroup consecutive lattice points (a
-    // stratum of u each, so a cone band of mu about d: GroupWallDistance) are rouletted on their
-    // common bound c e^{-sigma_t,min T} (<= B0, >= each direction's first bound) before any of
-    // their directions is sampled; the kept groups' directions then go through the batches
-    // below, each with its group's limit.
-    int list[kMaxLatticePoints];
-    double list_lim[kMaxLatticePoints];
-    int n_list = forced_exits_;
-    bool grouped = false;
-    if constexpr (kBatchedWall<G>) {
-      if (lattice_ != nullptr && t_.forced_group_bound_) {
-        constexpr int kGroup = ThreadTracer::kForcedGroup;
-        grouped = true;
-        n_list = 0;
-        for (int g = 0; g < forced_exits_; g += kGroup) {
-          const int ng = std::min(kGroup, forced_exits_ - g);
-          double lim = lim0;
-          const double tg = GroupWallDistance(geom, p, d, shift, g, ng);
-          if (!RouletteSurvives(rng, c * std::exp(-t_.sigma_t_min_ * tg) * (1 + 1e-12), &lim)) continue;
-          for (int j = 0; j < ng; ++j) {
-            list[n_list] = g + j;
-            list_lim[n_list] = lim;
-            ++n_list;
-          }
-        }
-      }
-    }
-    for (int m = 0; m < n_list; m += kBatch) {
-      const int nb = std::min(kBatch, n_list - m);
+    for (int m = 0; m < forced_exits_; m += kBatch) {
+      const int nb = std::min(kBatch, forced_exits_ - m);
       counters_->forced_directions += static_cast<uint64_t>(nb);
       int nk = 0;
       if constexpr (kBatchedWall<G>) {
         // The lattice's azimuths go in as their bits (turned into cos, sin in the kernel).
         if (lattice_ != nullptr) {
-          for (int i = 0; i < nb; ++i) {
-            LatticePointAt(*lattice_, grouped ? list[m + i] : m + i, shift, &u[i], &fb.bits[i]);
-          }
+          for (int i = 0; i < nb; ++i) LatticePointAt(*lattice_, m + i, shift, &u[i], &fb.bits[i]);
         } else {
           DrawForcedDirections(rng, shift, m, nb, u, fb.pc, fb.ps);
         }
@@ -574,7 +522,7 @@ class ThreadTracer::Path {
           // survivors. SurvivesExp decides the first step as RouletteSurvives on the exact bound.
           if (!fb.ok[i]) continue;
           Kept& k = kept[nk];
-          k.lim = grouped ? list_lim[m + i] : lim0;
+          k.lim = lim0;
           if (!SurvivesExp(rng, c, fb.x[i], fb.e[i], &k.lim, &k.exp_t)) continue;
           const double b1a = c * k.exp_t;
           k.fd = Vec3(fb.dx[i], fb.dy[i], fb.dz[i]);
@@ -612,23 +560,6 @@ class ThreadTracer::Path {
                     k.lim, k.exp_t, rng);
       }
     }
-  }
-
-  // A lower bound on the wall distance of lattice directions m..m+n-1 of the collision at p
-  // (incoming d, shift s): their phase samples u lie in one or two intervals
-  // (LatticeGroupURanges), each giving a band of mu about d (PhaseBandOfU), a cone band whose
-  // directions all travel at least ThreadWall::MinDistanceInCone.
-  double GroupWallDistance(const ThreadWall& geom, const Vec3& p, const Vec3& d, const LatticeShift& s,
-                           int m, int n) const {
-    double ab[4];
-    const int ranges = LatticeGroupURanges(*lattice_, m, n, s, ab);
-    double t = HUGE_VAL;
-    for (int r = 0; r < ranges; ++r) {
-      double lo, hi;
-      t_.PhaseBandOfU(hero_, ab[2 * r], ab[2 * r + 1], &lo, &hi);
-      t = std::min(t, geom.MinDistanceInCone(p, d, lo, hi));
-    }
-    return t;
   }
 
   // C with C e^{-sigma_t,min t} (1 - F) >= the record bound B2 of every forced exit of this

@@ -89,7 +89,6 @@ void EncodeEngine(CanonicalEncoder& e, const thread::ThreadJob& j) {
       .Bool("fold_symmetries", j.fold_symmetries)
       .Int("forced_exits", j.forced_exits)
       .Bool("forced_lattice", j.forced_lattice)
-      .Bool("forced_group_bound", j.forced_group_bound)
       .Double("tally_roulette", j.tally_roulette)
       .Bool("beam_importance", j.beam_importance)
       .Int("hero_pilot", j.hero_pilot)

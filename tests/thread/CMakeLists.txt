@@ -10,5 +10,4 @@ if(TARGET weft_transport)
             LABELS slow)
 endif()
 weft_test(thread_band_math_test SOURCES band_math_test.cpp forced_roulette_test.cpp forced_lattice_test.cpp forced_batch_test.cpp
-          forced_group_test.cpp
           LIBS weft_thread)

@@ -111,9 +111,6 @@ TEST(ForcedLattice, AgreesWithIndependentDirections) {
   ASSERT_TRUE(lat.ok() && iid.ok());
   iid->SetForcedLattice(false);
   ASSERT_TRUE(lat->forced_lattice());
-  // The lattice alone (its group bound, which needs the lattice, samples fewer directions:
-  // forced_group_test.cpp).
-  lat->SetForcedGroupBound(false);
   const int photons = 60000, forced = 16;
   // Independent seeds.
   const Binned a = TraceBinned(*lat, 11, photons, forced, 0.02);
