@@ -144,6 +144,7 @@ struct Row {
   uint64_t budget = 0;  // photons (thread) or rays per incident cell (fabric)
   double seconds = 0, cpu_seconds = 0, self_error = 0, err_table = 0, err_R = 0, err_T = 0, ref_noise = 0;
   double noise_R = 0, noise_T = 0;  // err_R, err_T expected from the point's own standard errors
+  int bands = 0;                     // spectral bands of the job
 };
 
 struct Errors {
@@ -299,12 +300,12 @@ FabricTimed RunFabric(const FabricSetup& s, const BrdfGrid& grid, uint64_t rays,
 void WriteRows(const std::vector<Row>& rows, const std::string& path) {
   std::ofstream f(path);
   f << "case,resolution_deg,threads,budget,seconds,cpu_seconds,self_error,err_table,err_R,err_T,ref_noise,noise_R,"
-       "noise_T\n";
+       "noise_T,bands\n";
   for (const Row& r : rows) {
     char line[512];
-    std::snprintf(line, sizeof line, "%s,%g,%d,%llu,%.4f,%.4f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f\n", r.kase.c_str(),
+    std::snprintf(line, sizeof line, "%s,%g,%d,%llu,%.4f,%.4f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%d\n", r.kase.c_str(),
                   r.res, r.threads, static_cast<unsigned long long>(r.budget), r.seconds, r.cpu_seconds, r.self_error,
-                  r.err_table, r.err_R, r.err_T, r.ref_noise, r.noise_R, r.noise_T);
+                  r.err_table, r.err_R, r.err_T, r.ref_noise, r.noise_R, r.noise_T, r.bands);
     f << line;
   }
 }
@@ -354,8 +355,16 @@ void WritePlot(const std::vector<Row>& rows, const std::vector<FitRow>& fits, co
   for (const bool cpu : {false, true}) {
     for (const char* kase : {"thread", "fabric"}) {
       plot::Panel p;
-      p.title = std::string(kase == std::string("thread") ? "thread (cotton example, 3 bands)"
-                                                           : "fabric (red cotton plain weave, 3 bands)");
+      // The panel's band counts, from its rows (one run may be refitted with another's).
+      std::string bands;
+      for (const Row& r : rows) {
+        const std::string b = std::to_string(r.bands);
+        if (r.kase == kase && (", " + bands + ", ").find(", " + b + ", ") == std::string::npos) {
+          bands += (bands.empty() ? "" : ", ") + b;
+        }
+      }
+      p.title = std::string(kase == std::string("thread") ? "thread (cotton example, " : "fabric (red cotton plain weave, ") +
+                bands + " bands)";
       p.x.title = cpu ? "CPU time of the process (s)" : "wall time (s), shared machine";
       p.x.log = true;
       p.y.title = "relative error";
@@ -394,7 +403,8 @@ void WritePlot(const std::vector<Row>& rows, const std::vector<FitRow>& fits, co
   if (Status s = plot::WriteFigurePng(fig, path); !s.ok()) std::cerr << "plot: " << s.ToString() << "\n";
 }
 
-// Rows of an earlier run's CSV (--refit); a CSV without the noise_R, noise_T columns reads them as 0.
+// Rows of an earlier run's CSV (--refit); a CSV without the noise_R, noise_T columns reads them as 0,
+// one without the bands column as 3 bands (every run before the column was added used 3).
 std::vector<Row> ReadRows(const std::string& path) {
   std::ifstream in(path);
   if (!in) Die(path + ": cannot read");
@@ -403,7 +413,7 @@ std::vector<Row> ReadRows(const std::string& path) {
   std::getline(in, line);  // header
   while (std::getline(in, line)) {
     std::stringstream ls(line);
-    std::string f[13];
+    std::string f[14];
     for (auto& x : f) std::getline(ls, x, ',');
     Row r;
     r.kase = f[0];
@@ -419,6 +429,7 @@ std::vector<Row> ReadRows(const std::string& path) {
     r.ref_noise = std::atof(f[10].c_str());
     r.noise_R = std::atof(f[11].c_str());
     r.noise_T = std::atof(f[12].c_str());
+    r.bands = f[13].empty() ? 3 : std::atoi(f[13].c_str());
     rows.push_back(r);
   }
   return rows;
@@ -500,7 +511,7 @@ int Main(int argc, char** argv) {
             const Timed t = RunThread(job, n, 1, th);
             const Errors e = Compare(ThreadQuantities(t.r), qref);
             rows.push_back({"thread", res, th, n, t.wall, t.cpu, t.r.volume_error, e.table, e.R, e.T, e.ref_noise,
-                            e.noise_R, e.noise_T});
+                            e.noise_R, e.noise_T, static_cast<int>(o.bands.size())});
             std::fprintf(stderr,
                          "  %llu photons, %d thr: %.2f s (cpu %.2f), self %.4f, vs ref %.4f, R %.4f (noise %.4f), "
                          "T %.4f (noise %.4f)\n",
@@ -559,7 +570,7 @@ int Main(int argc, char** argv) {
           const Quantities q = FabricQuantities(t.r);
           const Errors e = Compare(q, qref);
           rows.push_back({"fabric", res, th, n, t.wall, t.cpu, q.self_error, e.table, e.R, e.T, e.ref_noise, e.noise_R,
-                          e.noise_T});
+                          e.noise_T, static_cast<int>(o.bands.size())});
           std::fprintf(stderr,
                        "  %llu rays/cell, %d thr: %.2f s (cpu %.2f), self %.4f, vs ref %.4f, R %.4f (noise %.4f), "
                        "T %.4f (noise %.4f)\n",
@@ -587,6 +598,7 @@ int Main(int argc, char** argv) {
                   r.kase.c_str(), r.res, r.threads, r.c_time, r.exponent, r.s5, r.s1, r.c_cpu, r.cpu5, r.cpu1);
     }
   }
+  if (!o.refit.empty()) WriteRows(rows, o.out + "/accuracy_vs_time.csv");  // normalised (every column)
   WritePlot(rows, fits, o.out + "/accuracy_vs_time.png");
   std::printf("wrote %s/{accuracy_vs_time.csv,fits.csv,predictions.csv,accuracy_vs_time.png} in %.0f s; "
               "load average %.2f\n",
