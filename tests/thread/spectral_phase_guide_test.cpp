@@ -19,6 +19,21 @@
 namespace weft::thread {
 namespace {
 
+// A density that vanishes on mu in (-0.6, -0.5) and in (0.2, 0.3) (intervals of zero probability,
+// whose CDF does not increase), and one that vanishes at mu = -1 (p ~ 1 + mu).
+struct Gappy final : PhaseFunction {
+  double Eval(double mu) const override { return (mu > -0.6 && mu < -0.5) || (mu > 0.2 && mu < 0.3) ? 0.0 : 1.0 + mu * mu; }
+  double SampleCosTheta(double) const override { return 0.0; }
+  double MeanCosine() const override { return 0.0; }
+  std::string ToString() const override { return "Gappy"; }
+};
+struct Forward final : PhaseFunction {
+  double Eval(double mu) const override { return (1.0 + mu) / (4 * kPi); }
+  double SampleCosTheta(double) const override { return 0.0; }
+  double MeanCosine() const override { return 1.0 / 3.0; }
+  std::string ToString() const override { return "Forward"; }
+};
+
 TEST(SpectralPhaseGuide, SampleInvertsTheCdfAtEveryGuidePoint) {
   std::vector<std::shared_ptr<const PhaseFunction>> phases = {std::make_shared<HenyeyGreensteinPhase>(0.85),
                                                              std::make_shared<HenyeyGreensteinPhase>(-0.3),
@@ -99,12 +114,6 @@ TEST(SpectralPhaseGuide, SampleBatchAndRowsAtGiveSampleRowsBitForBit) {
   // Also every branch of the solve (done 4 per vector in SampleBatch): isotropic (the linear
   // case), and a density that vanishes on mu in (-0.6, -0.5) and in (0.2, 0.3) (intervals of zero
   // probability, whose cdf does not increase, and the quadratic at both slopes' signs).
-  struct Gappy final : PhaseFunction {
-    double Eval(double mu) const override { return (mu > -0.6 && mu < -0.5) || (mu > 0.2 && mu < 0.3) ? 0.0 : 1.0 + mu * mu; }
-    double SampleCosTheta(double) const override { return 0.0; }
-    double MeanCosine() const override { return 0.0; }
-    std::string ToString() const override { return "Gappy"; }
-  };
   std::vector<std::shared_ptr<const PhaseFunction>> phases = {std::make_shared<HenyeyGreensteinPhase>(0.95),
                                                              std::make_shared<HenyeyGreensteinPhase>(-0.2),
                                                              std::make_shared<IsotropicPhase>(),
@@ -142,12 +151,6 @@ TEST(SpectralPhaseGuide, ZeroDensityAtTheFirstNodeSamplesItAtUZero) {
   // A density that vanishes at mu = -1 (p ~ 1 + mu): u = 0 lies on that node, where the solve's
   // quadratic is 0 / 0; the sample is the node itself (the lattice of forced directions can
   // give u = 0 exactly), in the scalar path and in SampleBatch's vectors.
-  struct Forward final : PhaseFunction {
-    double Eval(double mu) const override { return (1.0 + mu) / (4 * kPi); }
-    double SampleCosTheta(double) const override { return 0.0; }
-    double MeanCosine() const override { return 1.0 / 3.0; }
-    std::string ToString() const override { return "Forward"; }
-  };
   auto t = SpectralPhaseTable::Build({std::make_shared<Forward>()});
   ASSERT_TRUE(t.ok());
   EXPECT_EQ(t->Sample(0, 0.0), -1.0);
@@ -162,11 +165,6 @@ TEST(SpectralPhaseGuide, ZeroDensityAtTheFirstNodeSamplesItAtUZero) {
   EXPECT_NEAR(mu[3], std::sqrt(2.0) - 1.0, 1e-3);  // CDF (1 + mu)^2 / 4 = 1/2
 }
 
-}  // namespace
-}  // namespace weft::thread
-
-namespace weft::thread {
-namespace {
 
 // The sampling as it was before the guides and the batch (a search of the whole CDF, the interval's
 // coefficients by the expressions the table once stored): Sample and SampleBatch must give its mu
@@ -195,18 +193,6 @@ double ReferenceSample(const SpectralPhaseTable& t, size_t b, double u, size_t* 
 TEST(SpectralPhaseGuide, SampleAndSampleBatchMatchTheWholeTableSearch) {
   // Bands whose CDF guide bins hold no node, one, or hundreds (HG 0.999's forward peak puts most
   // nodes in a few bins), zero-density intervals and a zero density at the first node.
-  struct Gappy final : PhaseFunction {
-    double Eval(double mu) const override { return (mu > -0.6 && mu < -0.5) || (mu > 0.2 && mu < 0.3) ? 0.0 : 1.0 + mu * mu; }
-    double SampleCosTheta(double) const override { return 0.0; }
-    double MeanCosine() const override { return 0.0; }
-    std::string ToString() const override { return "Gappy"; }
-  };
-  struct Forward final : PhaseFunction {
-    double Eval(double mu) const override { return (1.0 + mu) / (4 * kPi); }
-    double SampleCosTheta(double) const override { return 0.0; }
-    double MeanCosine() const override { return 1.0 / 3.0; }
-    std::string ToString() const override { return "Forward"; }
-  };
   std::vector<std::shared_ptr<const PhaseFunction>> phases = {
       std::make_shared<HenyeyGreensteinPhase>(0.999), std::make_shared<HenyeyGreensteinPhase>(0.9),
       std::make_shared<HenyeyGreensteinPhase>(-0.5),  std::make_shared<IsotropicPhase>(),
