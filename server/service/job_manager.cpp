@@ -598,9 +598,10 @@ void JobManager::RunClaimed(const ClaimedTask& c, const TaskContext& ctx) {
   if (!skip) {
     auto last_notify = std::chrono::steady_clock::now();
     // In-task checkpoints (docs/server.md): resume from the claimed task's last one, save every
-    // ~2 s and when stopped; a shutdown requeues the task with the latest.
+    // checkpoint_interval_s (~2 s) and when stopped; a shutdown requeues the task with the latest.
     TaskCheckpointing ckpt;
     ckpt.resume = c.task.checkpoint;
+    ckpt.interval_s = options_.checkpoint_interval_s;
     ckpt.save = [&](const std::string& bytes, uint64_t photons) {
       if (store_->SaveCheckpoint(lease, bytes, static_cast<int64_t>(photons)).ok()) {
         latest_checkpoint = bytes;

@@ -50,6 +50,7 @@ struct ManagerOptions {
   uint64_t max_photons_per_job = 10'000'000'000ull;  // larger budgets: RESOURCE_EXHAUSTED
   int64_t max_queued_jobs = 10000;       // QUEUED + RUNNING jobs; more: RESOURCE_EXHAUSTED
   RunnerOptions runner;                  // photons per task
+  double checkpoint_interval_s = 2.0;    // in-task checkpoints of running thread tasks
   std::string worker_name = "weftd";     // recorded on claimed tasks
 };
 

@@ -47,6 +47,7 @@ int main(int argc, char** argv) {
   mo.max_photons_per_job = opt.max_photons_per_job;
   mo.max_queued_jobs = opt.max_queued_jobs;
   mo.runner.photons_per_task = opt.photons_per_task;
+  mo.checkpoint_interval_s = static_cast<double>(opt.checkpoint_ms) / 1000.0;
   mo.worker_name = "weftd-" + std::to_string(::getpid());
   auto manager_or = JobManager::Open(mo);
   if (!manager_or.ok()) {

@@ -43,6 +43,9 @@ Status SetOne(WeftdOptions& o, const std::string& key, const std::string& value,
   } else if (key == "photons-per-task") {
     WEFT_RETURN_IF_ERROR(to_i64(&v, 16));
     o.photons_per_task = static_cast<uint64_t>(v);
+  } else if (key == "checkpoint-ms") {
+    WEFT_RETURN_IF_ERROR(to_i64(&o.checkpoint_ms, 50));
+    if (o.checkpoint_ms > 3'600'000) return InvalidArgument(field, "must be <= 3600000 (an hour)");
   } else if (key == "log-level") {
     static const char* kLevels[] = {"trace", "debug", "info", "warn", "error", "critical", "off"};
     bool ok = false;
@@ -66,7 +69,8 @@ std::string Trim(const std::string& s) {
 std::string WeftdUsage() {
   return "usage: weftd [--listen HOST:PORT] [--data-dir DIR] [--workers N] [--cache-max-bytes B]\n"
          "             [--max-request-bytes B] [--max-photons-per-job N] [--max-queued-jobs N]\n"
-         "             [--photons-per-task N] [--port-file PATH] [--log-level L] [--config FILE]\n"
+         "             [--photons-per-task N] [--checkpoint-ms MS] [--port-file PATH] [--log-level L]\n"
+         "             [--config FILE]\n"
          "  --listen               address to serve on (default 127.0.0.1:50051; port 0: any free port,\n"
          "                         printed as 'listening on HOST:PORT')\n"
          "  --data-dir             jobs.sqlite, blobs/, cache/ live here (default ./weftd-data)\n"
@@ -76,6 +80,8 @@ std::string WeftdUsage() {
          "  --max-photons-per-job  larger photon budgets are refused (default 1e10)\n"
          "  --max-queued-jobs      queued + running jobs accepted (default 10000)\n"
          "  --photons-per-task     task size: progress step, cancel and crash granularity (default 262144)\n"
+         "  --checkpoint-ms        a running thread task saves its state this often: at most this much\n"
+         "                         work per worker is redone after a crash (default 2000, >= 50)\n"
          "  --port-file            write the bound port to this file once listening\n"
          "  --log-level            trace|debug|info|warn|error|critical|off (default info)\n"
          "  --config               file of 'name = value' lines with the names above; flags win\n";

@@ -21,6 +21,7 @@ struct WeftdOptions {
   uint64_t max_photons_per_job = 10'000'000'000ull;
   int64_t max_queued_jobs = 10000;
   uint64_t photons_per_task = 262144;
+  int64_t checkpoint_ms = 2000;            // in-task checkpoint interval (thread jobs)
   std::string log_level = "info";          // spdlog level name
   std::string config;                      // config file path (read first)
 };

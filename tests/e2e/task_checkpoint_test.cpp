@@ -19,7 +19,10 @@ constexpr uint64_t kRound = 16 * 2048;  // photons of one round of the beam esti
 constexpr uint64_t kPhotons = 12 * kRound;
 constexpr uint64_t kPerTask = 1 << 20;  // one task
 
-const std::vector<std::string> kFlags = {"--workers", "1", "--photons-per-task", std::to_string(kPerTask)};
+// Checkpoints every 200 ms (the default 2 s would let a fast machine finish the whole task
+// before its first save, leaving nothing to kill mid-task).
+const std::vector<std::string> kFlags = {"--workers", "1", "--photons-per-task", std::to_string(kPerTask),
+                                         "--checkpoint-ms", "200"};
 
 const std::string& InProcessDigest() {
   static const std::string digest = [] {
@@ -71,7 +74,7 @@ TEST(TaskCheckpoint, SigkillMidTaskResumesFromTheCheckpointBitIdentical) {
   {
     Weftd a(data, kFlags);
     name = Submit(a.stub(), SmallSpec(kPhotons, 41)).name();
-    // Kill once the store holds a checkpoint (the ~2 s save), whatever the machine's speed.
+    // Kill once the store holds a checkpoint (the 200 ms save), whatever the machine's speed.
     ASSERT_TRUE(PollUntil([&] { return StoredTask(data, name).photons_done > 0; }, std::chrono::seconds(120)));
     const int status = a.Kill(SIGKILL);
     EXPECT_TRUE(WIFSIGNALED(status) && WTERMSIG(status) == SIGKILL);

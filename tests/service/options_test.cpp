@@ -16,6 +16,8 @@ TEST(WeftdOptions, DefaultsFlagsAndConfigFile) {
   ASSERT_TRUE(d.ok());
   EXPECT_EQ(d->listen, "127.0.0.1:50051");
   EXPECT_EQ(d->workers, 0);
+  EXPECT_EQ(d->checkpoint_ms, 2000);
+  EXPECT_EQ(ParseWeftdOptions({"--checkpoint-ms", "250"})->checkpoint_ms, 250);
   const std::string path = ::testing::TempDir() + "/weftd_options_test.conf";
   std::ofstream(path) << "# team server\nworkers = 3\ncache-max-bytes=1000000 # 1 MB\nlisten = 127.0.0.1:0\n";
   auto o = ParseWeftdOptions({"--config", path, "--workers=5", "--data-dir", "/tmp/x"});
@@ -34,6 +36,11 @@ TEST(WeftdOptions, BadValuesNameTheFlag) {
   EXPECT_EQ(ParseWeftdOptions({"--bogus", "1"}).status().code(), StatusCode::kInvalidArgument);
   EXPECT_EQ(ParseWeftdOptions({"--listen", "nocolon"}).status().code(), StatusCode::kInvalidArgument);
   EXPECT_EQ(ParseWeftdOptions({"--workers"}).status().code(), StatusCode::kInvalidArgument);
+  for (const char* v : {"10", "0", "-5", "2.5", "7200000"}) {
+    auto c = ParseWeftdOptions({"--checkpoint-ms", v});
+    ASSERT_EQ(c.status().code(), StatusCode::kInvalidArgument) << v;
+    EXPECT_EQ(c.status().message().rfind("--checkpoint-ms", 0), 0u) << c.status().message();
+  }
   EXPECT_EQ(ParseWeftdOptions({"--config", "/nonexistent/weftd.conf"}).status().code(), StatusCode::kInvalidArgument);
   EXPECT_EQ(ParseWeftdOptions({"--help"}).status().code(), StatusCode::kOutOfRange);
 }
