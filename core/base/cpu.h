@@ -1,5 +1,5 @@
 // What the CPU the process runs on can do, for the kernels that pick an instruction set at run
-// time (core/thread/vec4.h, band_math.cpp; core/transport/slab_experiment.cpp).
+// time (core/thread/vec4.h's WEFT_VEC4_PICK; core/transport/slab_experiment.cpp).
 //
 // Thread safety: pure (the CPU does not change while the process runs).
 #pragma once

@@ -2,6 +2,8 @@
 
 #include <cstring>
 
+#include "core/thread/vec4.h"
+
 // The 32-byte vector type is only passed between always-inlined helpers (no ABI crossing).
 #pragma GCC diagnostic ignored "-Wpsabi"
 
@@ -223,17 +225,9 @@ WEFT_BAND_KERNELS([[gnu::target("avx2")]], Avx2)
 #endif
 #undef WEFT_BAND_KERNELS
 
-const BandKernels* Pick() {
-#if defined(__x86_64__)
-  __builtin_cpu_init();
-  if (__builtin_cpu_supports("avx2")) return &kAvx2Kernels;
-#endif
-  return &kPortableKernels;
-}
-
 // A function-local static: safe whatever the order of static initialisation.
 const BandKernels& Best() {
-  static const BandKernels* const best = Pick();
+  static const BandKernels* const best = WEFT_VEC4_PICK(&kAvx2Kernels, &kPortableKernels);
   return *best;
 }
 
@@ -241,13 +235,7 @@ const BandKernels& Best() {
 
 namespace internal {
 const BandKernels& PortableBandKernels() { return kPortableKernels; }
-const BandKernels* Avx2BandKernels() {
-#if defined(__x86_64__)
-  return __builtin_cpu_supports("avx2") ? &kAvx2Kernels : nullptr;
-#else
-  return nullptr;
-#endif
-}
+const BandKernels* Avx2BandKernels() { return WEFT_VEC4_PICK(&kAvx2Kernels, nullptr); }
 }  // namespace internal
 
 void ExpArray(const double* x, double* out, size_t n) { Best().exp_array(x, out, n); }

@@ -65,15 +65,12 @@ struct alignas(32) Const4 {
 }
 #endif
 
-// True when the CPU runs AVX2 (core/base/cpu.h).
-inline bool HasAvx2() { return CpuHasAvx2(); }
-
 }  // namespace weft::thread::vec4
 
 // The AVX2 build of a kernel when the CPU has it, else `portable` (on other architectures the AVX2
 // builds do not exist, and the macro does not name them).
 #if defined(__x86_64__)
-#define WEFT_VEC4_PICK(avx2, portable) (::weft::thread::vec4::HasAvx2() ? (avx2) : (portable))
+#define WEFT_VEC4_PICK(avx2, portable) (::weft::CpuHasAvx2() ? (avx2) : (portable))
 #else
 #define WEFT_VEC4_PICK(avx2, portable) (portable)
 #endif
